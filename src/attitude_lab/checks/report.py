@@ -1,0 +1,196 @@
+"""Check results: per-chunk per-step errors, and the run report they fold into.
+
+A check function returns a :class:`ChunkCheck` for one chunk: the error of every step (the
+worst over bodies/sites/joints) and which item was worst. :class:`ReportBuilder` accumulates
+chunks into a :class:`Report` with, per check, the maximum and RMS error, the step, time and
+item of the maximum, the tolerance and pass/fail. The recorder logs ``ChunkCheck.errors`` as
+time series; the CLI prints the report and writes it as JSON.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+
+@dataclass
+class ChunkCheck:
+    """Errors of one check over one chunk.
+
+    Attributes
+    ----------
+    name : str
+        Check name, e.g. ``"matrix_from_quat"``; stable, used in JSON and recordings.
+    description : str
+        One line saying what is compared with what.
+    tolerance : float
+        Error above which a step fails.
+    errors : (n,) float64 array
+        Per-step error (worst item). NaN where the check does not apply at that step.
+    worst_item : (n,) int array
+        Index into ``items`` of the worst item at each step (-1 where not applicable).
+    items : list[str]
+        Names of the items (bodies, sites, joints) the check ran over.
+    unit : str
+        Unit of the error (``"rad"``, ``"m"``, ``""`` ...).
+    counted : dict[str, int]
+        Extra counts to report, e.g. ``{"gimbal_lock_steps": 12}`` (summed across chunks).
+    informational : bool
+        True for quantities reported but never failed (e.g. energy drift of a driven body).
+    """
+
+    name: str
+    description: str
+    tolerance: float
+    errors: np.ndarray
+    worst_item: np.ndarray
+    items: list[str]
+    unit: str = ""
+    counted: dict[str, int] = field(default_factory=dict)
+    informational: bool = False
+
+
+@dataclass
+class CheckResult:
+    """One row of the report."""
+
+    name: str
+    description: str
+    max_error: float
+    rms_error: float
+    tolerance: float
+    passed: bool
+    step: int
+    time: float
+    body: str
+    unit: str = ""
+    samples: int = 0
+    informational: bool = False
+    counted: dict[str, int] = field(default_factory=dict)
+
+
+@dataclass
+class Report:
+    """The result of a checked run (or of re-checking a recording).
+
+    ``to_dict()`` gives the JSON report: ``{"model", "steps", "passed", "checks": [...],
+    ...}`` with the fields of :class:`CheckResult` per check, plus ``info``.
+    """
+
+    model: str
+    steps: int
+    checks: list[CheckResult]
+    info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def passed(self) -> bool:
+        return all(c.passed for c in self.checks)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "model": self.model,
+            "steps": self.steps,
+            "passed": self.passed,
+            "checks": [_jsonable(asdict(c)) for c in self.checks],
+            "info": _jsonable(self.info),
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> Report:
+        checks = [CheckResult(**{k: (float("nan") if v is None and k in _FLOAT_FIELDS else v)
+                                 for k, v in c.items()}) for c in d["checks"]]
+        return cls(model=d["model"], steps=int(d["steps"]), checks=checks,
+                   info=dict(d.get("info", {})))
+
+    def check(self, name: str) -> CheckResult:
+        for c in self.checks:
+            if c.name == name:
+                return c
+        raise KeyError(f"no check named {name!r}; have {[c.name for c in self.checks]}")
+
+
+_FLOAT_FIELDS = {"max_error", "rms_error", "tolerance", "time"}
+
+
+def _jsonable(x: Any) -> Any:
+    """NaN/Inf -> None, NumPy scalars/arrays -> Python, recursively (strict JSON)."""
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _jsonable(x.tolist())
+    if isinstance(x, np.generic):
+        x = x.item()
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+class ReportBuilder:
+    """Fold :class:`ChunkCheck` results of successive chunks into a :class:`Report`.
+
+    Parameters
+    ----------
+    model : str
+        Model name for the report.
+    """
+
+    def __init__(self, model: str) -> None:
+        self.model = model
+        self.steps = 0
+        self._acc: dict[str, dict[str, Any]] = {}
+        self.info: dict[str, Any] = {}
+
+    def add(self, step: np.ndarray, time: np.ndarray, checks: list[ChunkCheck]) -> None:
+        """Add one chunk's check results; ``step``/``time`` are the chunk's (n,) columns."""
+        step = np.asarray(step)
+        time = np.asarray(time)
+        if step.size:
+            self.steps = max(self.steps, int(step[-1]) + 1)
+        for c in checks:
+            a = self._acc.setdefault(c.name, {
+                "check": c, "max": -math.inf, "sumsq": 0.0, "n": 0, "step": -1,
+                "time": math.nan, "item": "", "counted": {}, "nan_steps": 0,
+            })
+            a["check"] = c
+            for k, v in c.counted.items():
+                a["counted"][k] = a["counted"].get(k, 0) + int(v)
+            e = np.asarray(c.errors, dtype=np.float64)
+            finite = ~np.isnan(e)
+            if not finite.any():
+                continue
+            ef = np.where(finite, e, -np.inf)
+            # inf errors (a diverged value) count as the maximum
+            i = int(np.argmax(ef))
+            a["sumsq"] += float(np.sum(np.square(e[finite])))
+            a["n"] += int(finite.sum())
+            if ef[i] > a["max"]:
+                a["max"] = float(ef[i])
+                a["step"] = int(step[i])
+                a["time"] = float(time[i])
+                wi = int(c.worst_item[i])
+                a["item"] = c.items[wi] if 0 <= wi < len(c.items) else ""
+
+    def finish(self, info: dict[str, Any] | None = None) -> Report:
+        """The report of everything added so far (can be called more than once)."""
+        rows = []
+        for name, a in self._acc.items():
+            c: ChunkCheck = a["check"]
+            n = a["n"]
+            mx = a["max"] if n else math.nan
+            rms = math.sqrt(a["sumsq"] / n) if n else math.nan
+            passed = c.informational or (n == 0) or (mx <= c.tolerance)
+            rows.append(CheckResult(
+                name=name, description=c.description, max_error=mx, rms_error=rms,
+                tolerance=c.tolerance, passed=bool(passed), step=a["step"], time=a["time"],
+                body=a["item"], unit=c.unit, samples=n, informational=c.informational,
+                counted=dict(a["counted"]),
+            ))
+        merged = dict(self.info)
+        if info:
+            merged.update(info)
+        return Report(model=self.model, steps=self.steps, checks=rows, info=merged)

@@ -1,0 +1,1 @@
+"""Quadrotor flight: mixer, attitude and position controllers, IMU model, attitude estimators."""

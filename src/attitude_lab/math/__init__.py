@@ -1,0 +1,4 @@
+"""Pure-NumPy attitude math: rotation, quaternion, euler, transform, interop.
+
+Everything is re-exported from :mod:`attitude_lab`. Imports NumPy only.
+"""

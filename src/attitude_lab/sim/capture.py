@@ -1,0 +1,196 @@
+"""Plain-NumPy containers for a model's kinematic tree and for chunks of captured state.
+
+No MuJoCo import here: :class:`ModelInfo` is extracted from an ``mjModel`` by
+:mod:`attitude_lab.sim.harness`, and :class:`Chunk` is filled from ``mjData`` there. The
+checks (:mod:`attitude_lab.checks`) and the recorder read only these.
+
+Conventions (docs/conventions.md): quaternions (w, x, y, z); ``xquat[k, b]`` is
+``q_world_body`` of body ``b`` at step ``k``; ``xmat[k, b]`` is ``R_world_body`` as a 3x3
+(columns = body axes in world coordinates); ``xpos[k, b]`` is ``p_world_body``.
+
+Timing (the MuJoCo trap, see ../shared/notes/verified-facts.md): every array in row ``k``
+describes the SAME instant ``time[k]``: ``qpos[k]``, ``qvel[k]`` and MuJoCo's kinematics
+``xpos/xquat/xmat[k]`` computed from that ``qpos[k]``. ``qpos_next[k]``/``qvel_next[k]`` are
+the state after ``mj_step`` from row ``k`` (the next row's ``qpos``/``qvel``), so a chunk is
+self-contained for the orientation-propagation check.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+# MuJoCo joint types (mjtJoint), repeated here so checks need not import mujoco.
+JOINT_FREE = 0
+JOINT_BALL = 1
+JOINT_SLIDE = 2
+JOINT_HINGE = 3
+JOINT_TYPE_NAMES = {JOINT_FREE: "free", JOINT_BALL: "ball", JOINT_SLIDE: "slide",
+                    JOINT_HINGE: "hinge"}
+
+
+@dataclass(frozen=True)
+class ModelInfo:
+    """The parts of an ``mjModel`` the checks and the recorder need, as NumPy arrays.
+
+    Body 0 is the world. All poses are relative to the parent body's frame, as in MuJoCo's
+    compiled model (``body_pos``/``body_quat`` = ``p_parent_body``/``q_parent_body``).
+
+    Attributes
+    ----------
+    name : str
+        Model name (bundled model name, or file stem).
+    xml_hash : str
+        SHA-256 of the model's XML text (as saved by MuJoCo), hex.
+    timestep : float
+        Integration step ``opt.timestep``, seconds.
+    integrator : str
+        ``"euler"``, ``"rk4"``, ``"implicit"`` or ``"implicitfast"``.
+    gravity : (3,) array
+        World-frame gravity, m/s².
+    body_names : list[str]
+        ``nbody`` names (unnamed bodies get ``"body<i>"``), index 0 is ``"world"``.
+    body_parentid : (nbody,) int array
+    body_pos : (nbody, 3) array
+        ``p_parent_body``.
+    body_quat : (nbody, 4) array
+        ``q_parent_body`` (w, x, y, z).
+    body_ipos : (nbody, 3) array
+        Inertial-frame origin (centre of mass) in the body frame.
+    body_iquat : (nbody, 4) array
+        ``q_body_inertial`` (w, x, y, z): principal axes of inertia in the body frame.
+    body_mass : (nbody,) array
+    body_inertia : (nbody, 3) array
+        Principal moments of inertia about the inertial frame's axes, kg·m².
+    body_jntadr, body_jntnum : (nbody,) int arrays
+        First joint index and number of joints of each body (-1/0 for none).
+    jnt_names : list[str]
+    jnt_type : (njnt,) int array
+        ``JOINT_FREE``, ``JOINT_BALL``, ``JOINT_SLIDE`` or ``JOINT_HINGE``.
+    jnt_bodyid, jnt_qposadr, jnt_dofadr : (njnt,) int arrays
+    jnt_pos : (njnt, 3) array
+        Joint anchor in the body frame.
+    jnt_axis : (njnt, 3) array
+        Joint axis in the body frame (unit).
+    site_names : list[str]
+    site_bodyid : (nsite,) int array
+    site_pos : (nsite, 3) array
+        ``p_body_site``.
+    site_quat : (nsite, 4) array
+        ``q_body_site`` (w, x, y, z).
+    nq, nv, nu : int
+        Sizes of qpos, qvel and ctrl.
+    actuator_names : list[str]
+    ctrl_range : (nu, 2) array
+        Control limits (``-inf, inf`` where unlimited).
+    sensor_names, sensor_types : list[str]
+        Sensor names and MuJoCo type names (``"gyro"``, ``"accelerometer"``, ...).
+    sensor_adr, sensor_dim : (nsensor,) int arrays
+        Slices of ``sensordata``.
+    geoms : list[dict]
+        Static geometry for drawing: ``{"name", "body", "type", "size", "pos", "quat",
+        "rgba"}`` with ``pos``/``quat`` in the body frame, MuJoCo ``geom_size`` semantics.
+        Meshes add ``"vertices"`` (V, 3) and ``"faces"`` (F, 3).
+    keyframes : list[str]
+    xml : str
+        The model's XML (as saved by MuJoCo), for recordings and hashes.
+    """
+
+    name: str
+    xml_hash: str
+    timestep: float
+    integrator: str
+    gravity: np.ndarray
+    body_names: list[str]
+    body_parentid: np.ndarray
+    body_pos: np.ndarray
+    body_quat: np.ndarray
+    body_ipos: np.ndarray
+    body_iquat: np.ndarray
+    body_mass: np.ndarray
+    body_inertia: np.ndarray
+    body_jntadr: np.ndarray
+    body_jntnum: np.ndarray
+    jnt_names: list[str]
+    jnt_type: np.ndarray
+    jnt_bodyid: np.ndarray
+    jnt_qposadr: np.ndarray
+    jnt_dofadr: np.ndarray
+    jnt_pos: np.ndarray
+    jnt_axis: np.ndarray
+    site_names: list[str]
+    site_bodyid: np.ndarray
+    site_pos: np.ndarray
+    site_quat: np.ndarray
+    nq: int
+    nv: int
+    nu: int
+    actuator_names: list[str]
+    ctrl_range: np.ndarray
+    sensor_names: list[str]
+    sensor_types: list[str]
+    sensor_adr: np.ndarray
+    sensor_dim: np.ndarray
+    geoms: list[dict] = field(default_factory=list)
+    keyframes: list[str] = field(default_factory=list)
+    xml: str = ""
+
+    @property
+    def nbody(self) -> int:
+        return len(self.body_names)
+
+    @property
+    def njnt(self) -> int:
+        return len(self.jnt_names)
+
+    @property
+    def nsite(self) -> int:
+        return len(self.site_names)
+
+
+@dataclass
+class Chunk:
+    """Captured state of ``n`` consecutive steps; row ``k`` is one instant (see module doc).
+
+    Attributes
+    ----------
+    step : (n,) int64 array
+        Global step index of each row (0 = initial state).
+    time : (n,) array
+        Simulation time, seconds.
+    qpos : (n, nq) array
+    qvel : (n, nv) array
+        Free joints: linear velocity in the WORLD frame, angular velocity in the BODY frame.
+    ctrl : (n, nu) array
+        Controls applied during the step from row ``k``.
+    sensordata : (n, nsensordata) array
+        Sensor values at the instant of row ``k``.
+    xpos : (n, nbody, 3) array
+        MuJoCo ``data.xpos``: ``p_world_body``.
+    xquat : (n, nbody, 4) array
+        MuJoCo ``data.xquat``: ``q_world_body`` (w, x, y, z).
+    xmat : (n, nbody, 3, 3) array
+        MuJoCo ``data.xmat`` reshaped: ``R_world_body``.
+    site_xpos : (n, nsite, 3) array
+    site_xmat : (n, nsite, 3, 3) array
+    qpos_next, qvel_next : (n, nq), (n, nv) arrays
+        State after stepping from row ``k``.
+    """
+
+    step: np.ndarray
+    time: np.ndarray
+    qpos: np.ndarray
+    qvel: np.ndarray
+    ctrl: np.ndarray
+    sensordata: np.ndarray
+    xpos: np.ndarray
+    xquat: np.ndarray
+    xmat: np.ndarray
+    site_xpos: np.ndarray
+    site_xmat: np.ndarray
+    qpos_next: np.ndarray
+    qvel_next: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.step.shape[0])
