@@ -40,6 +40,9 @@ class ChunkCheck:
         Extra counts to report, e.g. ``{"gimbal_lock_steps": 12}`` (summed across chunks).
     informational : bool
         True for quantities reported but never failed (e.g. energy drift of a driven body).
+    step_flags : dict[str, (n,) bool array]
+        Per-step flags for events, e.g. ``{"gimbal_lock": mask}``; the recorder turns their
+        rising/falling edges into text-log events.
     """
 
     name: str
@@ -51,6 +54,7 @@ class ChunkCheck:
     unit: str = ""
     counted: dict[str, int] = field(default_factory=dict)
     informational: bool = False
+    step_flags: dict[str, np.ndarray] = field(default_factory=dict)
 
 
 @dataclass
