@@ -1,0 +1,347 @@
+"""Checks: what to call in the student's code, what the answer should be, and feedback.
+
+A lab's ``checks.py`` (``labs/NN_topic/checks.py``) builds a list of :class:`Check` from a
+seeded random generator and from MuJoCo samples. A check names one student function, the
+inputs of every call (plain arrays and scalars), the expected answer of every call (from
+MuJoCo or from the attitude_lab library), a comparison and the common mistakes whose
+answers it recognises. :func:`evaluate` turns the worker's plain-array replies into a
+:class:`Outcome`: points and feedback. It runs in the grader's process only.
+
+Comparison kinds
+----------------
+``"array"``
+    max |out - expected| over all components, shapes must agree (size-1 axes ignored).
+``"quat"``
+    as ``"array"`` but up to the sign (q and -q are the same rotation).
+``"bool"``
+    the answer is read as a truth value (non-zero = True) and must equal the expected one.
+A check may instead give ``error_fn(output, case) -> float`` (e.g. reconstruct a matrix
+from returned Euler angles) with ``shape`` for the expected output shapes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from attitude_lab.grading import mistakes as _mistakes
+from attitude_lab.grading.sandbox import CallResult, Failure
+
+Value = Any  # an array, or a list of arrays (a tuple return)
+
+
+@dataclass
+class Mistake:
+    """A recognised wrong answer.
+
+    Attributes
+    ----------
+    key : str
+        Key into :data:`attitude_lab.grading.mistakes.MESSAGES` (or a lab's own key).
+    outputs : list
+        Per case, what that mistake returns (same structure as the expected answer), or
+        ``None`` where the mistake gives no answer.
+    message : str
+        Feedback; defaults to the catalogue's message for ``key``.
+    """
+
+    key: str
+    outputs: list[Value | None]
+    message: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.message:
+            self.message = _mistakes.message(self.key)
+
+
+@dataclass
+class Ghost:
+    """How to show the student's orientation beside MuJoCo's body in a recording.
+
+    Attributes
+    ----------
+    body : str
+        MuJoCo body name, for the entity paths.
+    time : (N,) array
+        Simulation time of each case, seconds.
+    q_world_body : (N, 4) array
+        MuJoCo's ``xquat`` (w, x, y, z) at those times.
+    p_world_body : (N, 3) array
+        MuJoCo's ``xpos``.
+    to_quat : callable
+        ``to_quat(outputs) -> (N, 4)``: the student's orientation (w, x, y, z) from the
+        per-case outputs (``None`` for a failed case; return NaN rows there).
+    half_size : (3,) array
+        Half extents of the box drawn for the body, metres.
+    """
+
+    body: str
+    time: np.ndarray
+    q_world_body: np.ndarray
+    p_world_body: np.ndarray
+    to_quat: Callable[[list[Value | None]], np.ndarray]
+    half_size: tuple[float, float, float] = (0.15, 0.1, 0.05)
+
+
+@dataclass
+class Check:
+    """One graded check: calls of one student function and their expected answers.
+
+    Attributes
+    ----------
+    name : str
+        Short stable name shown in results (``"quat_multiply: MuJoCo orientations"``).
+    func : str
+        The student function called.
+    cases : list of tuple
+        Positional arguments of each call (arrays, floats, ints, strings, bools).
+    expected : list
+        Expected answer of each call: an array, or a list of arrays for tuple returns.
+    points : float
+    description : str
+        What is compared with what (shown in the feedback).
+    kind : str
+        ``"array"``, ``"quat"`` or ``"bool"`` (see module doc).
+    tol : float
+        Largest accepted error.
+    mistakes : list of Mistake
+        Recognised wrong answers, tried in order.
+    error_fn : callable, optional
+        ``error_fn(output, i) -> float`` replacing the comparison (output is the structure
+        validated against ``expected[i]``'s shapes first).
+    labels : list of str, optional
+        A short description of each input for the feedback (``"MuJoCo step 250"``).
+    kwargs : list of dict, optional
+        Keyword arguments of each call.
+    ghost : Ghost, optional
+        Enables ``--record`` for this check.
+    visibility : str
+        Gradescope visibility of the test.
+    """
+
+    name: str
+    func: str
+    cases: list[tuple]
+    expected: list[Value]
+    points: float = 1.0
+    description: str = ""
+    kind: str = "array"
+    tol: float = 1e-9
+    mistakes: list[Mistake] = field(default_factory=list)
+    error_fn: Callable[[Value, int], float] | None = None
+    labels: list[str] | None = None
+    kwargs: list[dict[str, Any]] | None = None
+    ghost: Ghost | None = None
+    visibility: str = "visible"
+
+    def __post_init__(self) -> None:
+        if len(self.cases) != len(self.expected):
+            raise ValueError(f"check {self.name!r}: {len(self.cases)} cases but "
+                             f"{len(self.expected)} expected answers")
+        for m in self.mistakes:
+            if len(m.outputs) != len(self.cases):
+                raise ValueError(f"check {self.name!r}: mistake {m.key!r} has "
+                                 f"{len(m.outputs)} outputs for {len(self.cases)} cases")
+
+    def calls(self) -> list[dict[str, Any]]:
+        """The request sent to the worker."""
+        kw = self.kwargs or [{}] * len(self.cases)
+        return [{"func": self.func, "args": list(a), "kwargs": dict(k)}
+                for a, k in zip(self.cases, kw, strict=True)]
+
+
+@dataclass
+class Outcome:
+    """Result of one check for one submission (plain data; JSON- and CSV-ready)."""
+
+    name: str
+    score: float
+    max_score: float
+    status: str  # "passed", "failed", "not_implemented", "error", "timeout", "crashed"
+    feedback: str
+    mistake: str = ""
+    visibility: str = "visible"
+    outputs: list[Value | None] | None = None  # kept for --record only
+
+    @property
+    def passed(self) -> bool:
+        return self.status == "passed"
+
+
+# ---- comparison ------------------------------------------------------------------------
+
+def _as_parts(v: Value) -> list[np.ndarray]:
+    if isinstance(v, list):
+        return [np.asarray(p, dtype=np.float64) for p in v]
+    return [np.asarray(v, dtype=np.float64)]
+
+
+def _fit(out: Value, expected: Value) -> tuple[Value | None, str]:
+    """Bring ``out`` to the structure of ``expected``; return (value, problem)."""
+    if isinstance(expected, list):
+        parts = out if isinstance(out, list) else None
+        if parts is None:
+            a = np.asarray(out)
+            # e.g. (yaw, pitch, roll) returned as one array where a tuple was expected
+            if a.ndim >= 1 and a.shape[0] == len(expected):
+                parts = [a[i] for i in range(len(expected))]
+            else:
+                return None, (f"expected a tuple of {len(expected)} values, got an array of "
+                              f"shape {a.shape}")
+        if len(parts) != len(expected):
+            return None, f"expected a tuple of {len(expected)} values, got {len(parts)}"
+        fitted = []
+        for i, (o, e) in enumerate(zip(parts, expected, strict=True)):
+            f, problem = _fit(o, e)
+            if problem:
+                return None, f"element {i} of the returned tuple: {problem}"
+            fitted.append(f)
+        return fitted, ""
+    if isinstance(out, list):
+        # a tuple of scalars/arrays for an array answer
+        try:
+            out = np.stack([np.asarray(p) for p in out])
+        except ValueError:
+            return None, f"expected one array of shape {np.shape(expected)}, got a tuple"
+    o = np.asarray(out, dtype=np.float64)
+    e = np.asarray(expected, dtype=np.float64)
+    if o.shape != e.shape:
+        if o.size == e.size and tuple(s for s in o.shape if s != 1) == \
+                tuple(s for s in e.shape if s != 1):
+            o = o.reshape(e.shape)
+        else:
+            return None, f"expected shape {e.shape}, got shape {o.shape}"
+    return o, ""
+
+
+def _distance(out: Value, expected: Value, kind: str) -> float:
+    """Error between two already fitted structures."""
+    if isinstance(expected, list):
+        return max(_distance(o, e, kind) for o, e in zip(out, expected, strict=True))
+    o = np.asarray(out, dtype=np.float64)
+    e = np.asarray(expected, dtype=np.float64)
+    if not np.all(np.isfinite(o)):
+        return float("inf")
+    if kind == "bool":
+        return 0.0 if bool(np.all((o != 0) == (e != 0))) else 1.0
+    d = float(np.max(np.abs(o - e))) if o.size else 0.0
+    if kind == "quat":
+        d = min(d, float(np.max(np.abs(o + e))) if o.size else 0.0)
+    return d
+
+
+def _fmt(v: Any) -> str:
+    if isinstance(v, list | tuple):
+        return "(" + ", ".join(_fmt(x) for x in v) + ")"
+    if isinstance(v, np.ndarray | float | int | np.generic):
+        a = np.asarray(v, dtype=np.float64)
+        if a.ndim == 0:
+            return np.format_float_positional(float(a), precision=6, trim="-") \
+                if np.isfinite(a) else str(float(a))
+        return np.array2string(a, precision=6, suppress_small=True, max_line_width=90,
+                               separator=", ").replace("\n", "\n      ")
+    return repr(v)
+
+
+def _fmt_args(args: Sequence[Any]) -> str:
+    return "; ".join(f"arg{i + 1} = {_fmt(a)}" for i, a in enumerate(args))
+
+
+def _call_output(r: CallResult) -> str:
+    text = ""
+    if r.stdout.strip():
+        text += "\n  your code printed:\n    " + r.stdout.strip()[:800].replace("\n", "\n    ")
+    return text
+
+
+def evaluate(check: Check, results: list[CallResult] | Failure) -> Outcome:
+    """Score one check from the worker's replies (or the failure that replaced them)."""
+    head = f"{check.description}\n" if check.description else ""
+    if isinstance(results, Failure):
+        status = {"timeout": "timeout", "died": "crashed", "garbled": "crashed",
+                  "import": "error", "budget": "timeout"}.get(results.kind, "error")
+        return Outcome(check.name, 0.0, check.points, status,
+                       head + f"No answer: {results.message}.", visibility=check.visibility)
+
+    n = len(check.cases)
+    errors = [r for r in results if not r.ok]
+    if errors and all(r.error == "NotImplementedError" for r in errors) and len(errors) == n:
+        return Outcome(check.name, 0.0, check.points, "not_implemented",
+                       head + f"Not implemented: {check.func}() still raises "
+                       "NotImplementedError.", visibility=check.visibility)
+    if errors:
+        i = next(i for i, r in enumerate(results) if not r.ok)
+        r = results[i]
+        label = f" ({check.labels[i]})" if check.labels else ""
+        msg = (f"{check.func}() raised {r.error}: {r.message}\n"
+               f"  on {len(errors)} of {n} inputs; first on input {i + 1}{label}: "
+               f"{_fmt_args(check.cases[i])}")
+        if r.error in ("SystemExit", "KeyboardInterrupt"):
+            msg += "\n  (do not call sys.exit or exit() in a graded function)"
+        if r.error == "MemoryError":
+            msg += "\n  (the memory limit was exceeded)"
+        if r.traceback.strip():
+            msg += "\n  traceback (last lines):\n    " + \
+                r.traceback.strip()[-1500:].replace("\n", "\n    ")
+        msg += _call_output(r)
+        return Outcome(check.name, 0.0, check.points, "error", head + msg,
+                       visibility=check.visibility,
+                       outputs=[x.value if x.ok else None for x in results])
+
+    fitted: list[Value | None] = []
+    errs = np.zeros(n)
+    for i, (r, e) in enumerate(zip(results, check.expected, strict=True)):
+        f, problem = _fit(r.value, e)
+        if problem:
+            label = f" ({check.labels[i]})" if check.labels else ""
+            return Outcome(check.name, 0.0, check.points, "failed",
+                           head + f"Wrong shape from {check.func}() on input {i + 1}{label}: "
+                           f"{problem}.\n  input: {_fmt_args(check.cases[i])}"
+                           + _call_output(r), mistake="shape", visibility=check.visibility,
+                           outputs=[x.value for x in results])
+        fitted.append(f)
+        if check.error_fn is not None:
+            errs[i] = float(check.error_fn(f, i))
+        else:
+            errs[i] = _distance(f, e, check.kind)
+    errs = np.where(np.isnan(errs), np.inf, errs)
+    bad = np.flatnonzero(errs > check.tol)
+    outputs = [x.value for x in results]
+    if bad.size == 0:
+        return Outcome(check.name, check.points, check.points, "passed",
+                       head + f"All {n} inputs correct (max error {errs.max():.2g}, "
+                       f"tolerance {check.tol:.0e}).", visibility=check.visibility,
+                       outputs=outputs)
+
+    # which common mistake explains the wrong answers?
+    found: Mistake | None = None
+    for m in check.mistakes:
+        cand = [i for i in bad if m.outputs[i] is not None]
+        if not cand:
+            continue
+        hits = 0
+        for i in cand:
+            mf, problem = _fit(m.outputs[i], check.expected[i])
+            if problem or fitted[i] is None:
+                continue
+            if _distance(fitted[i], mf, check.kind) <= max(100 * check.tol, 1e-6):
+                hits += 1
+        if hits and hits >= 0.5 * len(bad):
+            found = m
+            break
+    i = int(bad[0])
+    label = f" ({check.labels[i]})" if check.labels else ""
+    msg = f"Wrong on {bad.size} of {n} inputs (max error {errs.max():.3g}, tolerance " \
+          f"{check.tol:.0e})."
+    if found is not None:
+        msg += f"\n  Likely mistake: {found.message}"
+    msg += (f"\n  First wrong input {i + 1}{label}: {_fmt_args(check.cases[i])}"
+            f"\n    expected {_fmt(check.expected[i])}"
+            f"\n    got      {_fmt(fitted[i])}")
+    msg += _call_output(results[i])
+    return Outcome(check.name, 0.0, check.points, "failed", head + msg,
+                   mistake=found.key if found else "", visibility=check.visibility,
+                   outputs=outputs)

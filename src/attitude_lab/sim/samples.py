@@ -1,0 +1,417 @@
+"""Lab inputs drawn from MuJoCo simulations of the bundled models, and MuJoCo's own answers.
+
+The labs' checks (``labs/NN_topic/checks.py``) call these functions in the grader's process
+to get realistic inputs and MuJoCo reference values as plain NumPy arrays; the student's
+code never sees MuJoCo. Every function takes a ``numpy.random.Generator`` so that each
+grading run (seeded, see :mod:`attitude_lab.grading.grader`) draws different states.
+
+Conventions (docs/conventions.md): quaternions (w, x, y, z); ``q_world_body`` = MuJoCo
+``xquat``, ``R_world_body`` = ``xmat`` reshaped (3, 3), ``p_world_body`` = ``xpos``. The
+free joint's ``qvel[3:6]`` is ``omega_body``. Kinematic quantities are read after
+``mj_kinematics`` for the state they describe (the post-``mj_step`` trap, see
+``../shared/notes/verified-facts.md``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from attitude_lab.errors import ModelError
+
+
+def models_root() -> Path:
+    """The bundled ``models/`` folder of the project checkout."""
+    return Path(__file__).resolve().parents[3] / "models"
+
+
+def load_bundled(name: str) -> tuple[mujoco.MjModel, mujoco.MjData]:
+    """Compile bundled model ``name`` (``models/<name>/<name>.xml``)."""
+    try:
+        from attitude_lab.sim.harness import load_model  # type: ignore[attr-defined]
+    except ImportError:
+        load_model = None
+    path = models_root() / name / f"{name}.xml"
+    if load_model is not None:
+        try:
+            loaded = load_model(name)
+            model = getattr(loaded, "model", loaded)
+            if isinstance(model, mujoco.MjModel):
+                return model, mujoco.MjData(model)
+        except Exception:  # noqa: BLE001 - fall back to reading the file ourselves
+            pass
+    if not path.is_file():
+        raise ModelError(f"bundled model {name!r} not found at {path}")
+    try:
+        model = mujoco.MjModel.from_xml_path(str(path))
+    except ValueError as e:
+        raise ModelError(f"cannot load {path}: {e}") from None
+    return model, mujoco.MjData(model)
+
+
+def _body(model: mujoco.MjModel, name: str) -> int:
+    i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
+    if i < 0:
+        raise ModelError(f"model {model.names[:20]!r}... has no body {name!r}")
+    return i
+
+
+def _site(model: mujoco.MjModel, name: str) -> int:
+    i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, name)
+    if i < 0:
+        raise ModelError(f"model has no site {name!r}")
+    return i
+
+
+def random_quats(rng: np.random.Generator, n: int) -> np.ndarray:
+    """``n`` uniformly random unit quaternions (w, x, y, z), shape (n, 4)."""
+    q = rng.normal(size=(n, 4))
+    return q / np.linalg.norm(q, axis=1, keepdims=True)
+
+
+# ---- free body ---------------------------------------------------------------------------
+
+def free_body_trajectory(rng: np.random.Generator, *, n_samples: int = 40,
+                         duration: float = 6.0, keyframe: str = "spin_intermediate",
+                         random_start: bool = True) -> dict[str, Any]:
+    """A torque-free tumble of ``free_body``, sampled at ``n_samples`` instants.
+
+    Starts from ``keyframe`` with a random initial orientation and a perturbed angular
+    velocity (when ``random_start``) and simulates ``duration`` seconds.
+
+    Returns
+    -------
+    dict with
+        ``time`` (N,), ``step`` (N,) int, ``q_world_body`` (N, 4) MuJoCo xquat (w, x, y, z),
+        ``R_world_body`` (N, 3, 3) xmat, ``p_world_body`` (N, 3) xpos,
+        ``omega_body`` (N, 3) qvel[3:6] at the same instants, ``site_names`` list,
+        ``p_body_site`` (S, 3) site positions in the body frame, ``p_world_site`` (N, S, 3)
+        MuJoCo site_xpos, ``R_world_site`` (N, S, 3, 3) site_xmat, ``half_size`` (3,),
+        ``body`` name, ``dt``.
+    """
+    model, data = load_bundled("free_body")
+    b = _body(model, "box")
+    k = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, keyframe)
+    mujoco.mj_resetDataKeyframe(model, data, max(k, 0))
+    if random_start:
+        data.qpos[3:7] = random_quats(rng, 1)[0]
+        data.qvel[3:6] += rng.normal(scale=0.3, size=3)
+    dt = float(model.opt.timestep)
+    n_steps = int(round(duration / dt))
+    sample_steps = np.unique(np.sort(rng.choice(n_steps, size=n_samples, replace=False)))
+    sample_steps[0] = 0
+    out: dict[str, list] = {k: [] for k in ("time", "step", "q", "R", "p", "w", "sp", "sR")}
+    si = 0
+    for step in range(n_steps):
+        if si < len(sample_steps) and step == sample_steps[si]:
+            mujoco.mj_kinematics(model, data)
+            out["time"].append(data.time)
+            out["step"].append(step)
+            out["q"].append(data.xquat[b].copy())
+            out["R"].append(data.xmat[b].reshape(3, 3).copy())
+            out["p"].append(data.xpos[b].copy())
+            out["w"].append(data.qvel[3:6].copy())
+            out["sp"].append(data.site_xpos.copy())
+            out["sR"].append(data.site_xmat.reshape(-1, 3, 3).copy())
+            si += 1
+        mujoco.mj_step(model, data)
+    geom = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "box")
+    return {
+        "body": "box", "dt": dt,
+        "time": np.array(out["time"]), "step": np.array(out["step"]),
+        "q_world_body": np.array(out["q"]), "R_world_body": np.array(out["R"]),
+        "p_world_body": np.array(out["p"]), "omega_body": np.array(out["w"]),
+        "site_names": [model.site(i).name for i in range(model.nsite)],
+        "p_body_site": model.site_pos.copy(),
+        "p_world_site": np.array(out["sp"]), "R_world_site": np.array(out["sR"]),
+        "half_size": model.geom_size[geom].copy() if geom >= 0 else np.array([.15, .1, .05]),
+    }
+
+
+def free_body_steps(rng: np.random.Generator, *, n_steps: int = 2000,
+                    keyframe: str = "spin_intermediate",
+                    integrator: str = "euler") -> dict[str, Any]:
+    """Every step of a ``free_body`` run, for integrating the orientation step by step.
+
+    Returns
+    -------
+    dict with
+        ``dt``; ``q_world_body`` (n_steps + 1, 4): the free joint's quaternion qpos[3:7]
+        before each step and after the last; ``omega_body`` (n_steps, 3): the body-frame
+        angular velocity MuJoCo used to update the orientation in step k, i.e. qvel[3:6]
+        AFTER step k (mj_step integrates with the new velocity); ``omega_before``
+        (n_steps, 3): qvel[3:6] before step k; ``p_world_body`` (n_steps + 1, 3);
+        ``time`` (n_steps + 1,); ``half_size``; ``body``.
+    """
+    model, data = load_bundled("free_body")
+    model.opt.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}")
+    k = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, keyframe)
+    mujoco.mj_resetDataKeyframe(model, data, max(k, 0))
+    data.qpos[3:7] = random_quats(rng, 1)[0]
+    data.qvel[3:6] += rng.normal(scale=0.5, size=3)
+    q = np.empty((n_steps + 1, 4))
+    p = np.empty((n_steps + 1, 3))
+    t = np.empty(n_steps + 1)
+    w_after = np.empty((n_steps, 3))
+    w_before = np.empty((n_steps, 3))
+    for i in range(n_steps):
+        q[i], p[i], t[i] = data.qpos[3:7], data.qpos[0:3], data.time
+        w_before[i] = data.qvel[3:6]
+        mujoco.mj_step(model, data)
+        w_after[i] = data.qvel[3:6]
+    q[-1], p[-1], t[-1] = data.qpos[3:7], data.qpos[0:3], data.time
+    geom = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "box")
+    return {"dt": float(model.opt.timestep), "q_world_body": q, "p_world_body": p, "time": t,
+            "omega_body": w_after, "omega_before": w_before, "body": "box",
+            "half_size": model.geom_size[geom].copy()}
+
+
+def free_body_spin(rng: np.random.Generator, *, n_steps: int = 1000) -> dict[str, Any]:
+    """A stable spin about the major axis (constant ω): orientation is a slerp in time.
+
+    Returns ``q_world_body`` (n_steps + 1, 4) and ``time``, ``dt``, ``omega_body`` (3,).
+    """
+    model, data = load_bundled("free_body")
+    mujoco.mj_resetData(model, data)
+    data.qpos[3:7] = random_quats(rng, 1)[0]
+    data.qvel[3:6] = (0.0, 0.0, rng.uniform(2.0, 5.0) * rng.choice([-1.0, 1.0]))
+    q = np.empty((n_steps + 1, 4))
+    t = np.empty(n_steps + 1)
+    for i in range(n_steps):
+        q[i], t[i] = data.qpos[3:7], data.time
+        mujoco.mj_step(model, data)
+    q[-1], t[-1] = data.qpos[3:7], data.time
+    return {"q_world_body": q, "time": t, "dt": float(model.opt.timestep),
+            "omega_body": data.qvel[3:6].copy(), "body": "box"}
+
+
+# ---- gimbal ------------------------------------------------------------------------------
+
+GIMBAL_RINGS = ("outer", "middle", "inner")
+
+
+def gimbal_poses(angles: np.ndarray) -> dict[str, Any]:
+    """Pose the ``gimbal`` model at joint angles (yaw, pitch, roll) and read its rings.
+
+    Parameters
+    ----------
+    angles : (N, 3) array
+        Joint angles (yaw about z, pitch about y, roll about x), radians.
+
+    Returns
+    -------
+    dict with ``angles`` (N, 3); ``q_world_<ring>`` (N, 4) and ``R_world_<ring>`` (N, 3, 3)
+    for ring in outer/middle/inner; ``p_world_pointer`` (N, 3) site ``pointer_tip``;
+    ``p_world_center`` (N, 3) the rings' common centre; ``p_inner_pointer`` (3,).
+    """
+    model, data = load_bundled("gimbal")
+    ids = {r: _body(model, r) for r in GIMBAL_RINGS}
+    tip = _site(model, "pointer_tip")
+    angles = np.asarray(angles, dtype=np.float64).reshape(-1, 3)
+    n = angles.shape[0]
+    res: dict[str, Any] = {"angles": angles.copy()}
+    for r in GIMBAL_RINGS:
+        res[f"q_world_{r}"] = np.empty((n, 4))
+        res[f"R_world_{r}"] = np.empty((n, 3, 3))
+    res["p_world_pointer"] = np.empty((n, 3))
+    res["p_world_center"] = np.empty((n, 3))
+    for i in range(n):
+        data.qpos[:3] = angles[i]
+        mujoco.mj_kinematics(model, data)
+        for r, b in ids.items():
+            res[f"q_world_{r}"][i] = data.xquat[b]
+            res[f"R_world_{r}"][i] = data.xmat[b].reshape(3, 3)
+        res["p_world_pointer"][i] = data.site_xpos[tip]
+        res["p_world_center"][i] = data.xpos[ids["inner"]]
+    res["p_inner_pointer"] = model.site_pos[tip].copy()
+    return res
+
+
+def gimbal_sweep(rng: np.random.Generator, *, n_samples: int = 60,
+                 duration: float = 6.0) -> dict[str, Any]:
+    """The ``gimbal`` model's servos driven through a sweep that passes pitch = ±90°.
+
+    Returns the sampled instants as :func:`gimbal_poses` does, plus ``time`` (N,).
+    """
+    model, data = load_bundled("gimbal")
+    mujoco.mj_resetData(model, data)
+    dt = float(model.opt.timestep)
+    n_steps = int(round(duration / dt))
+    f = rng.uniform(0.2, 0.4, size=3)
+    ph = rng.uniform(0, 2 * np.pi, size=3)
+    amp = np.array([2.5, 1.8, 2.5])
+    sample = set(np.linspace(0, n_steps - 1, n_samples).astype(int).tolist())
+    times, qs = [], []
+    for step in range(n_steps):
+        t = data.time
+        data.ctrl[:] = amp * np.sin(2 * np.pi * f * t + ph)
+        if step in sample:
+            times.append(t)
+            qs.append(data.qpos[:3].copy())
+        mujoco.mj_step(model, data)
+    res = gimbal_poses(np.array(qs))
+    res["time"] = np.array(times)
+    return res
+
+
+# ---- quadrotor camera gimbal ---------------------------------------------------------------
+
+QUAD_CHAIN = ("quadrotor", "gimbal_yaw", "gimbal_pitch")
+
+
+def quadrotor_camera(rng: np.random.Generator, *, n_samples: int = 30,
+                     duration: float = 3.0) -> dict[str, Any]:
+    """The quadrotor flying with perturbed rotor thrusts while its camera gimbal slews.
+
+    Returns
+    -------
+    dict with ``time`` (N,); per body b in ``QUAD_CHAIN``: ``p_world_<b>`` (N, 3),
+    ``R_world_<b>`` (N, 3, 3), ``q_world_<b>`` (N, 4) from MuJoCo; ``T_parent_child``
+    list of (N, 4, 4) arrays: world->quadrotor, quadrotor->gimbal_yaw,
+    gimbal_yaw->gimbal_pitch, gimbal_pitch->camera site, each from MuJoCo's poses;
+    ``p_world_camera`` (N, 3), ``R_world_camera`` (N, 3, 3) MuJoCo's camera site;
+    ``points_camera`` (N, 3) random points in the camera frame and ``points_world`` (N, 3)
+    the same points in world coordinates from MuJoCo's camera pose; ``gimbal_angles``
+    (N, 2) joint angles (yaw, pitch).
+    """
+    model, data = load_bundled("quadrotor")
+    k = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "hover")
+    mujoco.mj_resetDataKeyframe(model, data, max(k, 0))
+    data.qpos[3:7] = _small_tilt(rng)
+    ids = [_body(model, b) for b in QUAD_CHAIN]
+    cam = _site(model, "camera")
+    hover = data.ctrl[:4].copy()
+    dt = float(model.opt.timestep)
+    n_steps = int(round(duration / dt))
+    sample = set(np.linspace(0, n_steps - 1, n_samples).astype(int).tolist())
+    f = rng.uniform(0.5, 1.5, size=2)
+    ph = rng.uniform(0, 2 * np.pi, size=2)
+    keys = ["time", *[f"p_{b}" for b in QUAD_CHAIN], *[f"R_{b}" for b in QUAD_CHAIN],
+            *[f"q_{b}" for b in QUAD_CHAIN], "p_cam", "R_cam", "angles"]
+    acc: dict[str, list] = {k: [] for k in keys}
+    jyaw = model.joint("gimbal_yaw").qposadr[0]
+    jpitch = model.joint("gimbal_pitch").qposadr[0]
+    for step in range(n_steps):
+        t = data.time
+        data.ctrl[:4] = hover * (1 + 0.01 * rng.normal(size=4))
+        data.ctrl[4] = 2.0 * np.sin(2 * np.pi * f[0] * t + ph[0])
+        data.ctrl[5] = -0.5 + 0.9 * np.sin(2 * np.pi * f[1] * t + ph[1])
+        if step in sample:
+            mujoco.mj_kinematics(model, data)
+            acc["time"].append(t)
+            for b, i in zip(QUAD_CHAIN, ids, strict=True):
+                acc[f"p_{b}"].append(data.xpos[i].copy())
+                acc[f"R_{b}"].append(data.xmat[i].reshape(3, 3).copy())
+                acc[f"q_{b}"].append(data.xquat[i].copy())
+            acc["p_cam"].append(data.site_xpos[cam].copy())
+            acc["R_cam"].append(data.site_xmat[cam].reshape(3, 3).copy())
+            acc["angles"].append([data.qpos[jyaw], data.qpos[jpitch]])
+        mujoco.mj_step(model, data)
+    res: dict[str, Any] = {"time": np.array(acc["time"])}
+    for b in QUAD_CHAIN:
+        res[f"p_world_{b}"] = np.array(acc[f"p_{b}"])
+        res[f"R_world_{b}"] = np.array(acc[f"R_{b}"])
+        res[f"q_world_{b}"] = np.array(acc[f"q_{b}"])
+    res["p_world_camera"] = np.array(acc["p_cam"])
+    res["R_world_camera"] = np.array(acc["R_cam"])
+    res["gimbal_angles"] = np.array(acc["angles"])
+    n = len(res["time"])
+    world_T = [_T(res[f"R_world_{b}"], res[f"p_world_{b}"]) for b in QUAD_CHAIN]
+    world_T.append(_T(res["R_world_camera"], res["p_world_camera"]))
+    chain = [world_T[0]]
+    for parent, child in zip(world_T[:-1], world_T[1:], strict=True):
+        chain.append(np.linalg.solve(parent, child))
+    for c in chain:  # clean the bottom row of the numerically solved relative poses
+        c[:, 3, :3] = 0.0
+        c[:, 3, 3] = 1.0
+    res["T_parent_child"] = chain
+    pts = rng.uniform(-0.5, 0.5, size=(n, 3)) + np.array([0.0, 0.0, -2.0])
+    res["points_camera"] = pts
+    res["points_world"] = np.einsum("nij,nj->ni", res["R_world_camera"], pts) \
+        + res["p_world_camera"]
+    res["body"] = "quadrotor"
+    return res
+
+
+def _T(R: np.ndarray, p: np.ndarray) -> np.ndarray:
+    T = np.zeros((*R.shape[:-2], 4, 4))
+    T[..., :3, :3] = R
+    T[..., :3, 3] = p
+    T[..., 3, 3] = 1.0
+    return T
+
+
+def _small_tilt(rng: np.random.Generator) -> np.ndarray:
+    v = rng.normal(scale=0.05, size=3)
+    v[2] = rng.uniform(-np.pi, np.pi)
+    q = np.zeros(4)
+    mujoco.mju_euler2Quat(q, v[::-1].copy(), "zyx")
+    return q
+
+
+# ---- MuJoCo's own functions, looped over inputs -------------------------------------------
+
+def mju_mul_quat(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """``mju_mulQuat`` over (N, 4) inputs: p ⊗ q."""
+    p, q = np.atleast_2d(p), np.atleast_2d(q)
+    out = np.empty((p.shape[0], 4))
+    for i in range(p.shape[0]):
+        mujoco.mju_mulQuat(out[i], p[i], q[i])
+    return out
+
+
+def mju_rot_vec_quat(v: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """``mju_rotVecQuat`` over (N, 3), (N, 4): q ⊗ [0, v] ⊗ q*."""
+    v, q = np.atleast_2d(v), np.atleast_2d(q)
+    out = np.empty((v.shape[0], 3))
+    for i in range(v.shape[0]):
+        mujoco.mju_rotVecQuat(out[i], v[i], q[i])
+    return out
+
+
+def mju_axis_angle_to_quat(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """``mju_axisAngle2Quat`` over (N, 3), (N,) (axis must be unit)."""
+    axis, angle = np.atleast_2d(axis), np.atleast_1d(angle)
+    out = np.empty((axis.shape[0], 4))
+    for i in range(axis.shape[0]):
+        mujoco.mju_axisAngle2Quat(out[i], axis[i], float(angle[i]))
+    return out
+
+
+def mju_quat_to_vel(q: np.ndarray) -> np.ndarray:
+    """``mju_quat2Vel(q, 1)`` over (N, 4): the rotation vector of q."""
+    q = np.atleast_2d(q)
+    out = np.empty((q.shape[0], 3))
+    for i in range(q.shape[0]):
+        mujoco.mju_quat2Vel(out[i], q[i], 1.0)
+    return out
+
+
+def mju_quat_to_mat(q: np.ndarray) -> np.ndarray:
+    """``mju_quat2Mat`` over (N, 4) -> (N, 3, 3)."""
+    q = np.atleast_2d(q)
+    out = np.empty((q.shape[0], 9))
+    for i in range(q.shape[0]):
+        mujoco.mju_quat2Mat(out[i], q[i])
+    return out.reshape(-1, 3, 3)
+
+
+def mju_euler_to_quat(angles: np.ndarray, seq: str) -> np.ndarray:
+    """``mju_euler2Quat`` over (N, 3) with a MuJoCo ``eulerseq`` (lowercase = intrinsic)."""
+    angles = np.atleast_2d(angles)
+    out = np.empty((angles.shape[0], 4))
+    for i in range(angles.shape[0]):
+        mujoco.mju_euler2Quat(out[i], angles[i], seq)
+    return out
+
+
+def mju_quat_integrate(q: np.ndarray, omega: np.ndarray, dt: float) -> np.ndarray:
+    """``mju_quatIntegrate`` over (N, 4), (N, 3): q ⊗ exp(ω dt / 2), normalized."""
+    q, omega = np.atleast_2d(q), np.atleast_2d(omega)
+    out = q.copy()
+    for i in range(q.shape[0]):
+        mujoco.mju_quatIntegrate(out[i], omega[i], dt)
+    return out
