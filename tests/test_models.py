@@ -338,6 +338,28 @@ def yaw_signs_alternate(model: mujoco.MjModel) -> bool:
     return bool(np.all(signs != 0) and np.all(signs != np.roll(signs, 1)))
 
 
+def hover_drift(model: mujoco.MjModel, data: mujoco.MjData | None = None) -> tuple[float, float]:
+    """Position drift (m) and attitude change (rad) after 2 s from the ``hover`` keyframe."""
+    if data is None:
+        data = mujoco.MjData(model)
+        mujoco.mj_resetDataKeyframe(model, data, model.key("hover").id)
+    p0 = data.qpos[:3].copy()
+    q0 = Rotation.from_quat(data.qpos[3:7], scalar_first=True)
+    for _ in range(round(2.0 / model.opt.timestep)):
+        mujoco.mj_step(model, data)
+    assert_state_ok(data, "hover")
+    tilt = Rotation.from_quat(data.qpos[3:7], scalar_first=True) * q0.inv()
+    return float(np.linalg.norm(data.qpos[:3] - p0)), float(tilt.magnitude())
+
+
+def test_hover_check_catches_an_unbalanced_vehicle() -> None:
+    """Injected mistake: airframe centre of mass at the body origin (gimbal not balanced)."""
+    spec = mujoco.MjSpec.from_file(str(model_path("quadrotor")))
+    spec.body("quadrotor").ipos = [0.0, 0.0, 0.0]
+    drift, tilt = hover_drift(spec.compile())
+    assert drift > 1e-2 and tilt > 1e-2
+
+
 def test_quadrotor_layout(quadrotor: mujoco.MjModel) -> None:
     body = quadrotor.body("quadrotor").id
     assert quadrotor.jnt_type[quadrotor.joint("root").id] == mujoco.mjtJoint.mjJNT_FREE
@@ -402,18 +424,9 @@ def test_quadrotor_hover_keyframe(quadrotor: mujoco.MjModel) -> None:
     # Thrusts, reaction torques and gravity balance: no net wrench on the free joint.
     np.testing.assert_allclose(data.qfrc_actuator[3:6], 0, atol=1e-12)
     np.testing.assert_allclose(data.qacc[:6], 0, atol=1e-9)
-    p0 = data.qpos[:3].copy()
-    q0 = data.qpos[3:7].copy()
-    for _ in range(round(2.0 / quadrotor.opt.timestep)):
-        mujoco.mj_step(quadrotor, data)
-    assert_state_ok(data, "hover")
-    drift = np.linalg.norm(data.qpos[:3] - p0)
+    drift, tilt = hover_drift(quadrotor, data)
     assert drift < 1e-3, f"hover drifted {drift:.2e} m in 2 s"
-    tilt = (
-        Rotation.from_quat(data.qpos[3:7], scalar_first=True)
-        * Rotation.from_quat(q0, scalar_first=True).inv()
-    )
-    assert tilt.magnitude() < 1e-3
+    assert tilt < 1e-3, f"hover tilted {tilt:.2e} rad in 2 s"
     # At rest in hover the accelerometer reads -g in the body frame (specific force up).
     mujoco.mj_forward(quadrotor, data)
     np.testing.assert_allclose(data.sensor("imu_accel").data, -quadrotor.opt.gravity, atol=1e-6)
@@ -551,6 +564,19 @@ def test_gimbal_angles_are_zyx_intrinsic_euler(gimbal: mujoco.MjModel) -> None:
         # ... and not the extrinsic reading of the same letters.
         R_wrong = Rotation.from_euler("zyx", angles).as_matrix()
         assert not np.allclose(data.xmat[inner].reshape(3, 3), R_wrong, atol=1e-6)
+
+
+def test_euler_check_catches_a_wrong_joint_order() -> None:
+    """Injected mistake: pitch and roll hinges swapped (a ZXY gimbal)."""
+    spec = mujoco.MjSpec.from_file(str(model_path("gimbal")))
+    spec.joint("pitch").axis = [1, 0, 0]
+    spec.joint("roll").axis = [0, 1, 0]
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    data.qpos[:] = [0.3, 0.5, -0.7]
+    mujoco.mj_kinematics(model, data)
+    R_zyx = Rotation.from_euler("ZYX", data.qpos).as_matrix()
+    assert not np.allclose(data.xmat[model.body("inner").id].reshape(3, 3), R_zyx, atol=1e-3)
 
 
 @pytest.mark.parametrize("keyframe", ["level", "locked", "tilted"])
