@@ -1,0 +1,128 @@
+"""Forward kinematics of a MuJoCo kinematic tree with attitude-lab's own math.
+
+Reproduces MuJoCo's ``mj_kinematics`` for free, ball, hinge and slide joints from ``qpos`` and
+the compiled model data in :class:`attitude_lab.sim.capture.ModelInfo`, vectorized over any
+number of steps (one Python iteration per body and joint, never per step).
+
+For body ``b`` with parent ``p`` (conventions: docs/conventions.md)::
+
+    q_world_b = q_world_p ⊗ q_p_b              p_world_b = p_world_p + R_world_p p_p_b
+    then for each joint of b, in order:
+      free :  p_world_b = qpos[0:3],  q_world_b = normalize(qpos[3:7])
+      ball :  anchor = p_world_b + R_world_b jnt_pos;  q_world_b ⊗= normalize(qpos[0:4])
+              p_world_b = anchor - R_world_b' jnt_pos   (the anchor stays put)
+      hinge:  same as ball with q = axis_angle(jnt_axis, qpos - qpos0)
+      slide:  p_world_b += R_world_b jnt_axis (qpos - qpos0)
+
+Sites: ``T_world_site = T_world_body @ T_body_site`` (homogeneous transforms).
+
+Every math call goes through the ``attitude_lab`` module object (``al.quat_multiply`` ...),
+so a test can replace one function and watch the checks catch it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+import attitude_lab as al
+from attitude_lab.sim.capture import (
+    JOINT_BALL,
+    JOINT_FREE,
+    JOINT_HINGE,
+    JOINT_SLIDE,
+    ModelInfo,
+)
+
+
+def reference_qpos(info: ModelInfo) -> np.ndarray:
+    """``qpos0`` (nq,): hinge/slide joints move by ``qpos - qpos0`` (MJCF ``ref``).
+
+    Taken from ``info.qpos0`` (the harness attaches it); zeros (no ``ref``) if absent.
+    """
+    q0 = getattr(info, "qpos0", None)
+    if q0 is None or np.shape(q0) != (info.nq,):
+        return np.zeros(info.nq)
+    return np.asarray(q0, dtype=np.float64)
+
+
+def forward_kinematics(info: ModelInfo, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Every body's world pose from joint positions.
+
+    Parameters
+    ----------
+    info : ModelInfo
+    qpos : (n, nq) array
+        Joint positions (free/ball quaternions (w, x, y, z)).
+
+    Returns
+    -------
+    p_world_body : (n, nbody, 3) array
+        Body frame origins in world coordinates (MuJoCo ``xpos``).
+    q_world_body : (n, nbody, 4) array
+        Body orientations (w, x, y, z) (MuJoCo ``xquat``), unit norm.
+    """
+    qpos = np.asarray(qpos, dtype=np.float64)
+    n = qpos.shape[0]
+    nb = info.nbody
+    qpos0 = reference_qpos(info)
+    p_world = np.zeros((n, nb, 3))
+    q_world = np.zeros((n, nb, 4))
+    q_world[:, 0, 0] = 1.0
+    for b in range(1, nb):
+        par = int(info.body_parentid[b])
+        q_par, p_par = q_world[:, par], p_world[:, par]
+        q_b = al.quat_multiply(q_par, info.body_quat[b])
+        p_b = p_par + al.quat_rotate(q_par, info.body_pos[b])
+        ja, jn = int(info.body_jntadr[b]), int(info.body_jntnum[b])
+        for j in range(ja, ja + jn) if ja >= 0 else ():
+            a = int(info.jnt_qposadr[j])
+            t = int(info.jnt_type[j])
+            if t == JOINT_FREE:
+                p_b = qpos[:, a:a + 3].copy()
+                q_b = al.quat_normalize(qpos[:, a + 3:a + 7])
+                continue
+            jpos = info.jnt_pos[j]
+            anchor = p_b + al.quat_rotate(q_b, jpos)
+            if t == JOINT_SLIDE:
+                axis_world = al.quat_rotate(q_b, info.jnt_axis[j])
+                p_b = p_b + axis_world * (qpos[:, a] - qpos0[a])[:, None]
+                continue
+            if t == JOINT_BALL:
+                q_joint = al.quat_normalize(qpos[:, a:a + 4])
+            elif t == JOINT_HINGE:
+                q_joint = al.quat_from_axis_angle(info.jnt_axis[j], qpos[:, a] - qpos0[a])
+            else:
+                raise ValueError(f"joint {info.jnt_names[j]!r} has unknown type {t}")
+            q_b = al.quat_multiply(q_b, q_joint)
+            p_b = anchor - al.quat_rotate(q_b, jpos)
+        q_world[:, b] = al.quat_normalize(q_b)
+        p_world[:, b] = p_b
+    return p_world, q_world
+
+
+def site_poses(info: ModelInfo, p_world_body: np.ndarray,
+               q_world_body: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Every site's world pose, ``T_world_site = T_world_body @ T_body_site``.
+
+    Parameters
+    ----------
+    info : ModelInfo
+    p_world_body : (n, nbody, 3) array
+    q_world_body : (n, nbody, 4) array
+
+    Returns
+    -------
+    p_world_site : (n, nsite, 3) array
+        MuJoCo ``site_xpos``.
+    R_world_site : (n, nsite, 3, 3) array
+        MuJoCo ``site_xmat`` (columns = site axes in world coordinates).
+    """
+    n = p_world_body.shape[0]
+    ns = info.nsite
+    if ns == 0:
+        return np.zeros((n, 0, 3)), np.zeros((n, 0, 3, 3))
+    bid = np.asarray(info.site_bodyid, dtype=np.int64)
+    T_world_body = al.transform_from_quat(q_world_body[:, bid], p_world_body[:, bid])
+    T_body_site = al.transform_from_quat(info.site_quat, info.site_pos)   # (nsite, 4, 4)
+    T_world_site = T_world_body @ T_body_site
+    return T_world_site[..., :3, 3], T_world_site[..., :3, :3]
