@@ -46,11 +46,15 @@ class Mistake:
         ``None`` where the mistake gives no answer.
     message : str
         Feedback; defaults to the catalogue's message for ``key``.
+    match : callable, optional
+        ``match(output, i) -> bool`` instead of ``outputs``: whether the (fitted) wrong
+        answer to case ``i`` shows this mistake (e.g. "contains NaN", "angle > π").
     """
 
     key: str
-    outputs: list[Value | None]
+    outputs: list[Value | None] | None = None
     message: str = ""
+    match: Callable[[Value, int], bool] | None = None
 
     def __post_init__(self) -> None:
         if not self.message:
@@ -120,6 +124,9 @@ class Check:
         Enables ``--record`` for this check.
     visibility : str
         Gradescope visibility of the test.
+    mistake_tol : float, optional
+        How close a wrong answer must be to a mistake's answer to be named; default
+        ``max(100 tol, 1e-6)`` (``tol`` for ``"bool"`` checks).
     """
 
     name: str
@@ -136,13 +143,17 @@ class Check:
     kwargs: list[dict[str, Any]] | None = None
     ghost: Ghost | None = None
     visibility: str = "visible"
+    mistake_tol: float | None = None
 
     def __post_init__(self) -> None:
         if len(self.cases) != len(self.expected):
             raise ValueError(f"check {self.name!r}: {len(self.cases)} cases but "
                              f"{len(self.expected)} expected answers")
         for m in self.mistakes:
-            if len(m.outputs) != len(self.cases):
+            if m.outputs is None and m.match is None:
+                raise ValueError(f"check {self.name!r}: mistake {m.key!r} needs outputs or "
+                                 "match")
+            if m.outputs is not None and len(m.outputs) != len(self.cases):
                 raise ValueError(f"check {self.name!r}: mistake {m.key!r} has "
                                  f"{len(m.outputs)} outputs for {len(self.cases)} cases")
 
@@ -246,6 +257,12 @@ def _fmt(v: Any) -> str:
     return repr(v)
 
 
+def _fmt_value(v: Any, kind: str) -> str:
+    if kind == "bool":
+        return str(bool(np.all(np.asarray(v) != 0)))
+    return _fmt(v)
+
+
 def _fmt_args(args: Sequence[Any]) -> str:
     return "; ".join(f"arg{i + 1} = {_fmt(a)}" for i, a in enumerate(args))
 
@@ -318,7 +335,20 @@ def evaluate(check: Check, results: list[CallResult] | Failure) -> Outcome:
 
     # which common mistake explains the wrong answers?
     found: Mistake | None = None
+    mtol = check.mistake_tol if check.mistake_tol is not None else (
+        check.tol if check.kind == "bool" else max(100 * check.tol, 1e-6))
     for m in check.mistakes:
+        if m.match is not None:
+            hits = 0
+            for i in bad:
+                try:
+                    hits += bool(fitted[i] is not None and m.match(fitted[i], int(i)))
+                except (ValueError, TypeError, IndexError, FloatingPointError):
+                    pass
+            if hits and hits >= 0.5 * len(bad):
+                found = m
+                break
+            continue
         cand = [i for i in bad if m.outputs[i] is not None]
         if not cand:
             continue
@@ -327,7 +357,7 @@ def evaluate(check: Check, results: list[CallResult] | Failure) -> Outcome:
             mf, problem = _fit(m.outputs[i], check.expected[i])
             if problem or fitted[i] is None:
                 continue
-            if _distance(fitted[i], mf, check.kind) <= max(100 * check.tol, 1e-6):
+            if _distance(fitted[i], mf, check.kind) <= mtol:
                 hits += 1
         if hits and hits >= 0.5 * len(bad):
             found = m
@@ -339,8 +369,8 @@ def evaluate(check: Check, results: list[CallResult] | Failure) -> Outcome:
     if found is not None:
         msg += f"\n  Likely mistake: {found.message}"
     msg += (f"\n  First wrong input {i + 1}{label}: {_fmt_args(check.cases[i])}"
-            f"\n    expected {_fmt(check.expected[i])}"
-            f"\n    got      {_fmt(fitted[i])}")
+            f"\n    expected {_fmt_value(check.expected[i], check.kind)}"
+            f"\n    got      {_fmt_value(fitted[i], check.kind)}")
     msg += _call_output(results[i])
     return Outcome(check.name, 0.0, check.points, "failed", head + msg,
                    mistake=found.key if found else "", visibility=check.visibility,

@@ -88,7 +88,8 @@ def free_body_trajectory(rng: np.random.Generator, *, n_samples: int = 40,
         ``time`` (N,), ``step`` (N,) int, ``q_world_body`` (N, 4) MuJoCo xquat (w, x, y, z),
         ``R_world_body`` (N, 3, 3) xmat, ``p_world_body`` (N, 3) xpos,
         ``omega_body`` (N, 3) qvel[3:6] at the same instants, ``site_names`` list,
-        ``p_body_site`` (S, 3) site positions in the body frame, ``p_world_site`` (N, S, 3)
+        ``p_body_site`` (S, 3) site positions in the body frame, ``q_body_site`` (S, 4)
+        their orientations in the body frame, ``p_world_site`` (N, S, 3)
         MuJoCo site_xpos, ``R_world_site`` (N, S, 3, 3) site_xmat, ``half_size`` (3,),
         ``body`` name, ``dt``.
     """
@@ -125,7 +126,7 @@ def free_body_trajectory(rng: np.random.Generator, *, n_samples: int = 40,
         "q_world_body": np.array(out["q"]), "R_world_body": np.array(out["R"]),
         "p_world_body": np.array(out["p"]), "omega_body": np.array(out["w"]),
         "site_names": [model.site(i).name for i in range(model.nsite)],
-        "p_body_site": model.site_pos.copy(),
+        "p_body_site": model.site_pos.copy(), "q_body_site": model.site_quat.copy(),
         "p_world_site": np.array(out["sp"]), "R_world_site": np.array(out["sR"]),
         "half_size": model.geom_size[geom].copy() if geom >= 0 else np.array([.15, .1, .05]),
     }

@@ -1,0 +1,89 @@
+"""Lab 02 checks: basic and compound rotations, intrinsic vs extrinsic order (eqs. 5-6).
+
+Compound rotations are compared with MuJoCo: the ``gimbal`` model's inner ring (hinges z, y,
+x nested, so its xmat is the intrinsic z-y-x composition of the joint angles) and MuJoCo's
+``mju_euler2Quat`` (lowercase sequence = intrinsic, uppercase = extrinsic).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+import attitude_lab as al
+from attitude_lab.grading.build import cases, quat_of_matrix, quats_from_outputs, rows, scalars
+from attitude_lab.grading.checks import Check, Ghost, Mistake
+from attitude_lab.grading.mistakes import message
+from attitude_lab.sim import samples
+
+TITLE = "Basic and compound rotations: intrinsic vs extrinsic"
+FUNCTIONS = ["rot_x", "rot_y", "rot_z", "compose_intrinsic", "compose_extrinsic"]
+
+_BASIC = {"x": al.rot_x, "y": al.rot_y, "z": al.rot_z}
+
+
+def _compose(axes: str, angles: np.ndarray, intrinsic: bool) -> np.ndarray:
+    R = np.eye(3)
+    for a, ang in zip(axes, angles, strict=True):
+        Ri = _BASIC[a](ang)
+        R = R @ Ri if intrinsic else Ri @ R
+    return R
+
+
+def build_checks(rng: np.random.Generator) -> list[Check]:
+    checks = []
+    angles = np.concatenate([rng.uniform(-np.pi, np.pi, 20),
+                             [0.0, np.pi / 2, -np.pi / 2, np.pi, -np.pi, 2.5 * np.pi]])
+    for name in ("x", "y", "z"):
+        fn = _BASIC[name]
+        checks.append(Check(
+            name=f"rot_{name}: basic rotation (eq. 5)", func=f"rot_{name}",
+            cases=cases(scalars(angles)), expected=rows(fn(angles)), points=1, tol=1e-12,
+            description=f"R_{name}(angle) for random angles and 0, ±90°, ±180°, 450°.",
+            mistakes=[Mistake("transposed", rows(fn(-angles)), message=message("transposed")
+                              + " For a basic rotation that is the same as rotating by "
+                              "-angle: check the signs of the sines in eq. (5)."),
+                      Mistake("degrees", rows(fn(np.radians(angles))))]))
+
+    # gimbal: intrinsic z-y-x of the joint angles is MuJoCo's inner ring orientation
+    sw = samples.gimbal_sweep(rng, n_samples=40)
+    ang = sw["angles"]
+    R_inner = sw["R_world_inner"]
+    labels = [f"MuJoCo gimbal at t = {t:.2f} s" for t in sw["time"]]
+    checks.append(Check(
+        name="compose_intrinsic: gimbal rings z-y-x vs MuJoCo (eq. 6)",
+        func="compose_intrinsic", cases=cases(["zyx"] * len(ang), ang),
+        expected=rows(R_inner), points=2, tol=1e-9, labels=labels,
+        description="Rotations about the rotating (body) axes; compared with the xmat of the "
+                    "gimbal model's inner ring for its joint angles (yaw, pitch, roll).",
+        mistakes=[Mistake("intrinsic_extrinsic",
+                          [_compose("zyx", a, False) for a in ang]),
+                  Mistake("transposed", rows(np.swapaxes(R_inner, 1, 2)))],
+        ghost=Ghost(body="inner", time=sw["time"], q_world_body=sw["q_world_inner"],
+                    p_world_body=sw["p_world_center"], half_size=(0.05, 0.025, 0.025),
+                    to_quat=lambda outs: quats_from_outputs(outs, quat_of_matrix))))
+
+    # every sequence (and 2-axis sequences such as eq. 6's z-y) vs mju_euler2Quat
+    seqs = [s for s in al.EULER_SEQUENCES] + ["zy", "xz", "yx", "zyxz"]
+    seq_cases = [seqs[i % len(seqs)] for i in range(2 * len(seqs))]
+    ang_cases = [rng.uniform(-np.pi, np.pi, len(s)) for s in seq_cases]
+    for intrinsic in (True, False):
+        expected = []
+        for s, a in zip(seq_cases, ang_cases, strict=True):
+            if len(s) == 3:
+                mseq = s if intrinsic else s.upper()
+                q = samples.mju_euler_to_quat(a, mseq)[0]
+                expected.append(al.matrix_from_quat(q))
+            else:
+                expected.append(_compose(s, a, intrinsic))
+        wrong = [_compose(s, a, not intrinsic) for s, a in zip(seq_cases, ang_cases,
+                                                               strict=True)]
+        word = "intrinsic" if intrinsic else "extrinsic"
+        checks.append(Check(
+            name=f"compose_{word}: all sequences vs mju_euler2Quat", func=f"compose_{word}",
+            cases=cases(seq_cases, ang_cases), expected=expected, points=2, tol=1e-9,
+            description=f"{word.capitalize()} composition for all 12 Euler sequences (MuJoCo "
+                        "mju_euler2Quat, lowercase = intrinsic, uppercase = extrinsic) and "
+                        "for 2- and 4-axis sequences.",
+            mistakes=[Mistake("intrinsic_extrinsic", wrong),
+                      Mistake("transposed", [e.T.copy() for e in expected])]))
+    return checks
