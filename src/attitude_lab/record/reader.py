@@ -1,0 +1,386 @@
+"""Read attitude-lab recordings back: the model, the float64 MuJoCo data, the stored report.
+
+Uses rerun's chunk reader (:class:`rerun.chunk.RrdReader`): no viewer, no display. Every
+problem with the file is raised as :class:`~attitude_lab.errors.RecordingError` with one
+message saying what is wrong: not an .rrd file, written by another rerun version (both
+versions named), truncated, corrupt (rerun cannot decode it, or the float64 data fails the
+checksum written with it), or not made by attitude-lab.
+"""
+
+from __future__ import annotations
+
+import json
+import warnings
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from attitude_lab.checks.report import Report
+from attitude_lab.errors import RecordingError
+from attitude_lab.record import schema as sc
+from attitude_lab.sim.capture import Chunk, ModelInfo
+
+
+class RecordingContents(NamedTuple):
+    """What :func:`read_recording` returns (a named tuple: unpack it or use the names).
+
+    Attributes
+    ----------
+    info : ModelInfo
+        The recorded model, rebuilt exactly (arrays bit-exact) without the XML file.
+    chunks : RawChunks
+        Iterable of :class:`~attitude_lab.sim.capture.Chunk` in step order, float64 data
+        bit-exact as captured; each iteration re-reads the file, one chunk at a time.
+    report : Report or None
+        The report stored by the run (partial when the run was interrupted), or None.
+    properties : dict
+        Recording properties: versions, model, xml hash, integrator, timestep, tolerances,
+        seed, status (``"complete"``, ``"interrupted"``, ``"running"`` if the writer died).
+    """
+
+    info: ModelInfo
+    chunks: RawChunks
+    report: Report | None
+    properties: dict[str, Any]
+
+
+def _our_rerun_version() -> str:
+    import rerun as rr
+
+    return rr.__version__
+
+
+def _check_header(path: Path) -> None:
+    if not path.exists():
+        raise RecordingError(f"{path}: no such file")
+    if path.is_dir():
+        raise RecordingError(f"{path}: is a directory, expected a .rrd recording file")
+    try:
+        with open(path, "rb") as f:
+            head = f.read(12)
+    except OSError as e:
+        raise RecordingError(f"{path}: cannot read: {e.strerror}") from None
+    if not head:
+        raise RecordingError(f"{path}: empty file, expected a rerun recording (.rrd)")
+    parsed = sc.parse_rrd_header(head)
+    if parsed is None:
+        if head[:4] == b"RRF2":
+            raise RecordingError(f"{path}: truncated: the file ends inside its rerun header")
+        if head[:4] in (b"RRF0", b"RRF1"):
+            raise RecordingError(f"{path}: written by an old rerun (header {head[:4]!r}); "
+                                 f"this attitude-lab reads recordings of rerun "
+                                 f"{_our_rerun_version()}")
+        raise RecordingError(f"{path}: not a rerun recording (.rrd): it starts with "
+                             f"{head[:8]!r}, an .rrd file starts with b'RRF2'")
+    text, (major, minor, _patch, _meta) = parsed
+    ours = _our_rerun_version()
+    o_major, o_minor = (int(x) for x in ours.split(".")[:2])
+    if (major, minor) != (o_major, o_minor):
+        raise RecordingError(
+            f"{path}: written by rerun {text}, but this attitude-lab uses rerun {ours}; "
+            f".rrd files do not load across rerun minor versions. Open it with rerun "
+            f"{major}.{minor} (pip install 'rerun-sdk=={major}.{minor}.*'), or re-record it")
+
+
+def _rerun_error(path: Path, e: BaseException, steps_read: int | None = None) -> RecordingError:
+    msg = str(e)
+    after = f" after {steps_read} readable steps" if steps_read else ""
+    if ("exceeds file size" in msg or "too small" in msg or "unexpected end" in msg.lower()
+            or "UnexpectedEof" in msg or "EOF" in msg):
+        return RecordingError(f"{path}: truncated: the file ends in the middle of a "
+                              f"record{after} (was it copied or written incompletely?)")
+    first = msg.strip().splitlines()[0] if msg.strip() else type(e).__name__
+    return RecordingError(f"{path}: corrupt recording{after}: rerun cannot decode it ({first})")
+
+
+def _open_reader(path: Path) -> tuple[Any, bool]:
+    from rerun.chunk import RrdReader
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            reader = RrdReader(str(path))
+        except Exception as e:
+            raise _rerun_error(path, e) from None
+    no_footer = any("no footer" in str(w.message) for w in caught)
+    return reader, no_footer
+
+
+def _read_static(path: Path, reader: Any) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Properties and /model contents: the latest value of every component.
+
+    Static data logged twice (the properties are re-sent at the end of a run) keeps the
+    value with the largest row id (rerun row ids grow with time), whatever the chunk order.
+    """
+    found: dict[tuple[str, str], tuple[bytes, Any]] = {}
+    try:
+        chunks = reader.stream().filter(
+            content=[sc.PROPERTY_ENTITY, sc.MODEL, sc.MODEL_XML], is_static=True).to_chunks()
+    except Exception as e:
+        raise _rerun_error(path, e) from None
+    for c in chunks:
+        rb = c.to_record_batch()
+        names = rb.schema.names
+        row_ids = rb.column(names[0]).to_pylist() if names else []
+        for name in names[1:]:
+            col = rb.column(name)
+            for i in range(len(col)):
+                v = col[i].as_py()
+                if v is None or (isinstance(v, list) and not v):
+                    continue
+                key = (c.entity_path, name)
+                rid = bytes(row_ids[i])
+                if key not in found or rid > found[key][0]:
+                    found[key] = (rid, v[0] if isinstance(v, list) else v)
+    props = {k[1]: v for k, (_, v) in found.items() if k[0] == sc.PROPERTY_ENTITY}
+    model = {k[1]: v for k, (_, v) in found.items() if k[0] != sc.PROPERTY_ENTITY}
+    return props, model
+
+
+def read_recording(path: str | Path) -> RecordingContents:
+    """Open an attitude-lab .rrd file.
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    RecordingContents
+        ``(info, chunks, report, properties)``.
+
+    Raises
+    ------
+    RecordingError
+        Not an .rrd file, another rerun version, truncated, corrupt, or not an attitude-lab
+        recording. Corruption of the float64 data is detected while iterating ``chunks``.
+    """
+    path = Path(path)
+    _check_header(path)
+    reader, no_footer = _open_reader(path)
+    props, model = _read_static(path, reader)
+    if sc.INFO_JSON not in model:
+        raise RecordingError(f"{path}: not an attitude-lab recording (it has no {sc.MODEL} "
+                             f"entity with the model); was it made by another program?")
+    fmt = int(props.get("recording_format", model.get("format", -1)))
+    if fmt != sc.RECORDING_FORMAT:
+        raise RecordingError(f"{path}: recording format {fmt}, but this attitude-lab reads "
+                             f"format {sc.RECORDING_FORMAT}")
+    xml = model.get("TextDocument:text", "")
+    try:
+        info = sc.model_info_from_json(model[sc.INFO_JSON], xml)
+    except KeyError as e:
+        raise RecordingError(f"{path}: the stored model lacks field {e.args[0]!r} (recorded "
+                             f"by another attitude-lab version)") from None
+    except (ValueError, TypeError) as e:
+        raise RecordingError(f"{path}: corrupt recording: the stored model cannot be "
+                             f"read ({e})") from None
+    report = None
+    if props.get("report"):
+        try:
+            report = Report.from_dict(json.loads(props["report"]))
+        except (ValueError, KeyError, TypeError) as e:
+            raise RecordingError(f"{path}: corrupt recording: the stored report cannot be "
+                                 f"read ({e})") from None
+    props = dict(props)
+    props["has_footer"] = not no_footer
+    if no_footer and props.get("status") == "running":
+        props["status"] = "incomplete"   # the writer never finished (killed)
+    return RecordingContents(info=info, chunks=RawChunks(path, info), report=report,
+                             properties=props)
+
+
+@dataclass
+class RawChunks:
+    """The recorded float64 data, as :class:`Chunk` objects in step order.
+
+    Iterating reads the file again (rerun's lazy chunk stream), one written chunk at a time,
+    so memory stays bounded by the chunk size. Each chunk is verified against the checksum
+    written with it; ``steps`` counts the rows read so far.
+    """
+
+    path: Path
+    info: ModelInfo
+    steps: int = field(default=0, init=False)
+
+    def __post_init__(self) -> None:
+        self._layout = sc.dense_layout(self.info)
+        self._width = sum(w for _, w in self._layout)
+
+    def __iter__(self) -> Iterator[Chunk]:
+        reader, _ = _open_reader(self.path)
+        self.steps = 0
+        pending: list[dict[str, Any]] = []
+        last_step = -1
+        stream = reader.stream().filter(content=sc.RAW, is_static=False)
+        it = iter(stream)
+        while True:
+            try:
+                rc = next(it)
+            except StopIteration:
+                break
+            except Exception as e:
+                raise _rerun_error(self.path, e, self.steps) from None
+            pending.append(self._decode(rc.to_record_batch()))
+            while pending:
+                chunk = self._assemble(pending)
+                if chunk is None:
+                    break
+                if chunk.step[0] <= last_step:
+                    raise RecordingError(f"{self.path}: corrupt recording: steps out of order "
+                                         f"(step {int(chunk.step[0])} after {last_step})")
+                last_step = int(chunk.step[-1])
+                self.steps += len(chunk)
+                yield chunk
+        if pending and sum(len(p["step"]) for p in pending):
+            raise RecordingError(f"{self.path}: truncated: the last chunk of MuJoCo data is "
+                                 f"incomplete (after {self.steps} readable steps)")
+
+    # --- decoding -------------------------------------------------------------------------
+
+    def _decode(self, rb: Any) -> dict[str, Any]:
+        """One rerun chunk -> per-field row lists (dense arrays, sparse rows as lists)."""
+        out: dict[str, Any] = {"step": rb.column(sc.TIMELINE_STEP).to_numpy().astype(np.int64)}
+        names = set(rb.schema.names)
+        for f in (sc.DENSE_FIELD, sc.WORLD_FIELD, *sc.NEXT_FIELDS, sc.CHECKSUM_FIELD):
+            comp = sc.raw_component(f)
+            if comp not in names:
+                continue
+            col = rb.column(comp)
+            offsets = np.asarray(col.offsets.to_numpy(zero_copy_only=False), dtype=np.int64)
+            lengths = np.diff(offsets)
+            width = col.type.value_type.list_size
+            vals = col.flatten().flatten().to_numpy(zero_copy_only=False).reshape(-1, width)
+            out[f] = (vals, lengths)
+        return out
+
+    def _assemble(self, pending: list[dict[str, Any]]) -> Chunk | None:
+        """Take the first written chunk out of ``pending`` once all its rows are there."""
+        head = pending[0]
+        if sc.CHECKSUM_FIELD not in head or head[sc.CHECKSUM_FIELD][1][0] != 1:
+            raise RecordingError(f"{self.path}: corrupt recording: a chunk of MuJoCo data "
+                                 f"has no checksum (after {self.steps} readable steps)")
+        ck_vals, _ = head[sc.CHECKSUM_FIELD]
+        want = ck_vals[0].astype(np.uint64)
+        n = int(want[-1])
+        have = sum(len(p["step"]) for p in pending)
+        if have < n:
+            return None
+        merged = _concat_rows(pending, n)
+        stored = [merged[f][0] if f in merged else np.zeros((0,))
+                  for f in sc.CHECKSUM_PARTS]
+        got = sc.checksum(stored, n)
+        if not np.array_equal(got, want):
+            steps = merged["step"]
+            raise RecordingError(
+                f"{self.path}: corrupt recording: the MuJoCo data of steps "
+                f"{int(steps[0])}-{int(steps[-1])} does not match its checksum")
+        return self._to_chunk(merged, n)
+
+    def _to_chunk(self, m: dict[str, Any], n: int) -> Chunk:
+        info = self.info
+        nb, ns = info.nbody, info.nsite
+
+        if sc.DENSE_FIELD not in m:
+            raise RecordingError(f"{self.path}: corrupt recording: no MuJoCo data columns")
+        dense, lengths = m[sc.DENSE_FIELD]
+        if dense.shape != (n, self._width) or np.any(lengths != 1):
+            raise RecordingError(f"{self.path}: corrupt recording: MuJoCo data of shape "
+                                 f"{dense.shape}, expected ({n}, {self._width})")
+        cols: dict[str, np.ndarray] = {}
+        c = 0
+        for f, w in self._layout:
+            cols[f] = dense[:, c:c + w]
+            c += w
+
+        def sparse(f: str) -> tuple[np.ndarray, np.ndarray]:
+            if f not in m:
+                return np.zeros((0, 1)), np.zeros(n, dtype=bool)
+            vals, lens = m[f]
+            return vals, lens.astype(bool)
+
+        def arr(x: np.ndarray, *shape: int) -> np.ndarray:
+            return np.ascontiguousarray(x, dtype=np.float64).reshape(n, *shape)
+
+        world = np.broadcast_to(sc.WORLD_KINEMATICS, (n, 16)).copy()
+        w_vals, w_rows = sparse(sc.WORLD_FIELD)
+        if w_rows.any():
+            world[w_rows] = w_vals
+        body = {}
+        for f, w, off in (("xpos", 3, 0), ("xquat", 4, 3), ("xmat", 9, 7)):
+            full = np.empty((n, nb, w))
+            full[:, 0] = world[:, off:off + w]
+            full[:, 1:] = cols[f].reshape(n, nb - 1, w)
+            body[f] = full
+        qpos = arr(cols["qpos"], info.nq)
+        qvel = arr(cols["qvel"], info.nv)
+        nexts = {}
+        for f, base in (("qpos_next", qpos), ("qvel_next", qvel)):
+            out = np.empty_like(base)
+            out[:-1] = base[1:]
+            vals, rows = sparse(f)
+            if base.shape[1] and rows.any():
+                out[rows] = vals
+            elif base.shape[1] and n:
+                raise RecordingError(f"{self.path}: corrupt recording: no {f} of the last row")
+            nexts[f] = out
+        return Chunk(
+            step=np.ascontiguousarray(m["step"], dtype=np.int64),
+            time=np.ascontiguousarray(cols["time"][:, 0], dtype=np.float64),
+            qpos=qpos, qvel=qvel,
+            ctrl=arr(cols["ctrl"], info.nu),
+            sensordata=arr(cols["sensordata"], cols["sensordata"].shape[1]),
+            xpos=body["xpos"], xquat=body["xquat"], xmat=body["xmat"].reshape(n, nb, 3, 3),
+            site_xpos=arr(cols["site_xpos"], ns, 3),
+            site_xmat=arr(cols["site_xmat"], ns, 3, 3),
+            qpos_next=nexts["qpos_next"], qvel_next=nexts["qvel_next"],
+        )
+
+
+def _concat_rows(pending: list[dict[str, Any]], n: int) -> dict[str, Any]:
+    """Merge the first ``n`` rows of the pending decoded rerun chunks; keep the rest."""
+    out: dict[str, Any] = {}
+    taken = 0
+    parts: list[tuple[dict[str, Any], int]] = []
+    while taken < n:
+        p = pending[0]
+        k = len(p["step"])
+        if taken + k <= n:
+            parts.append((p, k))
+            pending.pop(0)
+            taken += k
+        else:
+            need = n - taken
+            head, tail = _split_rows(p, need)
+            parts.append((head, need))
+            pending[0] = tail
+            taken = n
+    out["step"] = np.concatenate([p["step"] for p, _ in parts])
+    fields = {f for p, _ in parts for f in p if f != "step"}
+    for f in fields:
+        vals, lens = [], []
+        for p, k in parts:
+            if f in p:
+                vals.append(p[f][0])
+                lens.append(p[f][1])
+            else:
+                lens.append(np.zeros(k, dtype=np.int64))
+        vals_arr = np.concatenate(vals) if vals else np.zeros((0,))
+        out[f] = (vals_arr, np.concatenate(lens))
+    return out
+
+
+def _split_rows(p: dict[str, Any], k: int) -> tuple[dict[str, Any], dict[str, Any]]:
+    head: dict[str, Any] = {"step": p["step"][:k]}
+    tail: dict[str, Any] = {"step": p["step"][k:]}
+    for f, v in p.items():
+        if f == "step":
+            continue
+        vals, lens = v
+        cut = int(lens[:k].sum())
+        head[f] = (vals[:cut], lens[:k])
+        tail[f] = (vals[cut:], lens[k:])
+    return head, tail

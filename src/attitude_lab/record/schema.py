@@ -1,0 +1,205 @@
+"""What an attitude-lab recording contains: entity paths, component names, versions.
+
+The writer (:mod:`attitude_lab.record.sink`) and the reader (:mod:`attitude_lab.record.reader`)
+both use these names, so they cannot drift apart. Everything here is plain Python/NumPy; rerun
+is imported only by the modules that need it.
+
+Layout of a recording (entity paths)::
+
+    /world                          ViewCoordinates (z up), root of the body tree
+    /world/<body>/<child>/...       one entity per body, mirroring the model's body tree:
+                                    Transform3D per step (pose in the PARENT body's frame,
+                                    float32, quaternion x, y, z, w), TransformAxes3D (static)
+    /world/<body>/.../geoms/<geom>  static Transform3D (geom pose in the body frame) and the
+                                    geom's shape (Boxes3D, Ellipsoids3D, Capsules3D, ...)
+    /world/paths/<body>             each free body's path: one LineStrips3D segment per row
+    /plots/attitude/quat/<body>     q_world_body components (w, x, y, z), Scalars
+    /plots/attitude/euler_zyx/<body>  intrinsic z-y-x angles (yaw, pitch, roll), rad
+    /plots/rates/omega_body/<body>  free/ball joint angular velocity in the body frame, rad/s
+    /plots/rates/joints             hinge/slide joint velocities
+    /plots/checks/<check>           log10 of each check's per-step error, and of its tolerance
+    /plots/conservation/<check>     energy / angular-momentum drift (linear) with tolerance
+    /plots/controls                 ctrl
+    /plots/sensors/<sensor>         sensordata slices
+    /events                         TextLog: gimbal lock entered/left, check failures, abort
+    /model                          static: ModelInfo as JSON (``ModelInfo:info_json``)
+    /model/mjcf                     static TextDocument: the model's XML
+    /raw/mujoco                     float64 MuJoCo data of every step, bit-exact (see below)
+    /__properties/attitude_lab      recording properties (versions, model, run settings,
+                                    final report as JSON)
+
+``/raw/mujoco`` holds one row per step: the :class:`~attitude_lab.sim.capture.Chunk` fields
+packed into one fixed-size list of float64 (``MujocoState:dense``, layout
+:func:`dense_layout`). Two kinds of redundancy are stored sparsely (an empty batch on rows
+where the value is implied), losslessly:
+
+- ``qpos_next[k]``/``qvel_next[k]`` are stored only where they differ bitwise from row
+  ``k+1``'s ``qpos``/``qvel`` (always on a chunk's last row);
+- the world body (index 0) is stored only where its ``xpos/xquat/xmat`` differ bitwise from
+  (0, 0, 0), (1, 0, 0, 0) and the identity.
+
+The first row of every written chunk carries ``MujocoState:checksum``: per stored array, the
+wrapping sum and the XOR of its float64 bit patterns, and the chunk's row count, so that a
+corrupt payload is detected when the recording is read back.
+"""
+
+from __future__ import annotations
+
+import base64
+import dataclasses
+import json
+from typing import Any
+
+import numpy as np
+
+#: Bumped when the layout above changes incompatibly.
+RECORDING_FORMAT = 1
+
+APPLICATION_ID = "attitude-lab"
+
+WORLD = "/world"
+PATHS = "/world/paths"
+PLOTS = "/plots"
+EVENTS = "/events"
+MODEL = "/model"
+MODEL_XML = "/model/mjcf"
+RAW = "/raw/mujoco"
+PROPERTY_NAME = "attitude_lab"
+PROPERTY_ENTITY = "/__properties/" + PROPERTY_NAME
+
+TIMELINE_STEP = "step"
+TIMELINE_TIME = "sim_time"
+
+RAW_ARCHETYPE = "attitude_lab.MujocoState"
+MODEL_ARCHETYPE = "attitude_lab.ModelInfo"
+INFO_JSON = "ModelInfo:info_json"
+
+
+def raw_component(field: str) -> str:
+    """Component identifier of a raw float64 field, e.g. ``"MujocoState:qpos"``."""
+    return f"MujocoState:{field}"
+
+
+#: Chunk fields packed, in this order, into one (n, W) float64 matrix ``MujocoState:dense``
+#: (for xpos/xquat/xmat: bodies 1..nbody-1; the world body is stored sparsely).
+DENSE_FIELDS = ("time", "qpos", "qvel", "ctrl", "sensordata", "xpos", "xquat", "xmat",
+                "site_xpos", "site_xmat")
+DENSE_FIELD = "dense"
+#: Chunk fields stored sparsely (see module docstring).
+NEXT_FIELDS = ("qpos_next", "qvel_next")
+WORLD_FIELD = "world_kinematics"     # sparse (16,) = xpos(3), xquat(4), xmat(9) of body 0
+CHECKSUM_FIELD = "checksum"          # (9,) uint64 on a chunk's first row, see checksum()
+#: Arrays covered by the checksum, in order.
+CHECKSUM_PARTS = (DENSE_FIELD, WORLD_FIELD, *NEXT_FIELDS)
+
+
+def dense_layout(info: Any) -> list[tuple[str, int]]:
+    """``[(field, width), ...]`` of the ``MujocoState:dense`` matrix for a model."""
+    nsd = int(np.sum(info.sensor_dim)) if len(info.sensor_dim) else 0
+    nb1 = info.nbody - 1
+    return [("time", 1), ("qpos", info.nq), ("qvel", info.nv), ("ctrl", info.nu),
+            ("sensordata", nsd), ("xpos", 3 * nb1), ("xquat", 4 * nb1), ("xmat", 9 * nb1),
+            ("site_xpos", 3 * info.nsite), ("site_xmat", 9 * info.nsite)]
+
+
+WORLD_KINEMATICS = np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0,
+                             1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0])
+
+
+def checksum(arrays: list[np.ndarray], n_rows: int) -> np.ndarray:
+    """Per array: wrapping sum and XOR of its float64 bit patterns; then the row count.
+
+    Parameters
+    ----------
+    arrays : list of float64 arrays
+        The arrays as stored (:data:`CHECKSUM_PARTS`: the dense matrix, then the sparse
+        values).
+    n_rows : int
+        Rows (steps) of the chunk.
+
+    Returns
+    -------
+    (2 * len(arrays) + 1,) uint64 array; the last entry is ``n_rows``.
+    """
+    out = []
+    for a in arrays:
+        words = np.ascontiguousarray(a, dtype=np.float64).view(np.uint64).reshape(-1)
+        out.append(np.sum(words, dtype=np.uint64) if words.size else np.uint64(0))
+        out.append(np.bitwise_xor.reduce(words) if words.size else np.uint64(0))
+    out.append(np.uint64(n_rows))
+    return np.array(out, dtype=np.uint64)
+
+
+# --- ModelInfo <-> JSON (exact: arrays as base64 of their bytes) ------------------------------
+
+def _encode(x: Any) -> Any:
+    if isinstance(x, np.ndarray):
+        a = np.ascontiguousarray(x)
+        return {"__ndarray__": base64.b64encode(a.tobytes()).decode("ascii"),
+                "dtype": a.dtype.str, "shape": list(a.shape)}
+    if isinstance(x, dict):
+        return {str(k): _encode(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_encode(v) for v in x]
+    if isinstance(x, np.generic):
+        return _encode(x.item())
+    if isinstance(x, float) and not np.isfinite(x):
+        return {"__float__": repr(x)}
+    return x
+
+
+def _decode(x: Any) -> Any:
+    if isinstance(x, dict):
+        if "__ndarray__" in x:
+            raw = base64.b64decode(x["__ndarray__"])
+            return np.frombuffer(raw, dtype=np.dtype(x["dtype"])).reshape(x["shape"]).copy()
+        if "__float__" in x:
+            return float(x["__float__"])
+        return {k: _decode(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_decode(v) for v in x]
+    return x
+
+
+def model_info_to_json(info: Any) -> str:
+    """Serialize a :class:`~attitude_lab.sim.capture.ModelInfo` except its ``xml`` (stored
+    separately as a text document). Arrays are stored as their bytes, so the round trip is
+    exact."""
+    d = {k: v for k, v in vars(info).items() if k != "xml"}   # fields + attached extras
+    return json.dumps(_encode(d), separators=(",", ":"))
+
+
+def model_info_from_json(text: str, xml: str) -> Any:
+    """Inverse of :func:`model_info_to_json`; raises ``KeyError`` naming a missing field."""
+    from attitude_lab.sim.capture import ModelInfo
+
+    d = _decode(json.loads(text))
+    kwargs = {}
+    for f in dataclasses.fields(ModelInfo):
+        if f.name == "xml":
+            kwargs["xml"] = xml
+        elif f.name in d:
+            kwargs[f.name] = d[f.name]
+        elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+            raise KeyError(f.name)
+    info = ModelInfo(**kwargs)
+    declared = {f.name for f in dataclasses.fields(ModelInfo)}
+    for k, v in d.items():
+        if k not in declared:   # extras the harness attaches (qpos0, torque_free, ...)
+            object.__setattr__(info, k, v)
+    return info
+
+
+def parse_rrd_header(head: bytes) -> tuple[str, tuple[int, int, int, int]] | None:
+    """Rerun version of an .rrd stream header, or None if ``head`` is not one.
+
+    An .rrd file starts with the FourCC ``b"RRF2"``, then the writing rerun's version as four
+    bytes (major, minor, patch, build flags), then four bytes of encoding options.
+    """
+    if len(head) < 12 or head[:4] != b"RRF2":
+        return None
+    major, minor, patch, meta = head[4], head[5], head[6], head[7]
+    text = f"{major}.{minor}.{patch}"
+    if meta:
+        text += f" (pre-release flag {meta:#04x})"
+    return text, (major, minor, patch, meta)

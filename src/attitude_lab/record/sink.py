@@ -1,0 +1,623 @@
+"""The rerun sink: streams a checked run to a .rrd file and/or a viewer, chunk by chunk.
+
+:class:`RerunSink` is what :func:`attitude_lab.record.options.open_sink` returns. The pipeline
+calls ``add(chunk, checks)`` for every chunk, then ``finish(report)`` or ``abort(reason)``.
+Every chunk goes out with a handful of ``send_columns`` calls (one per entity), never one
+``log`` call per step; after ``add`` returns nothing of the chunk is kept, so memory stays
+bounded on long runs. The layout of the recording is documented in
+:mod:`attitude_lab.record.schema`.
+
+Quaternions: the project's (w, x, y, z) are converted to rerun's (x, y, z, w) here, with
+:func:`attitude_lab.quat_wxyz_to_xyzw`, and nowhere else.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import math
+import os
+import platform
+import sys
+import uuid
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pyarrow as pa
+import rerun as rr
+
+import attitude_lab as al
+from attitude_lab.checks.report import ChunkCheck, Report, ReportBuilder
+from attitude_lab.errors import RecordingError
+from attitude_lab.record import schema as sc
+from attitude_lab.sim.capture import JOINT_BALL, JOINT_FREE, JOINT_HINGE, JOINT_SLIDE
+
+#: Attitude/rate plots are drawn for at most this many bodies (free/ball bodies first).
+MAX_PLOTTED_BODIES = 8
+#: At most this many sensors get a plot each.
+MAX_PLOTTED_SENSORS = 32
+#: Free-body paths get one point per this many seconds of simulated time (at least every step).
+PATH_INTERVAL_S = 0.005
+#: Failure events logged per check before further ones are only counted.
+MAX_FAILURE_EVENTS = 20
+#: log10 floor for plotting zero errors.
+LOG10_FLOOR = -20.0
+
+# MuJoCo mjtGeom, repeated so this module needs no mujoco import for drawing.
+_GEOM_TYPES = {0: "plane", 1: "hfield", 2: "sphere", 3: "capsule", 4: "ellipsoid",
+               5: "cylinder", 6: "box", 7: "mesh", 8: "sdf"}
+_CONSERVATION_WORDS = ("energy", "momentum")
+
+
+def escape(part: str) -> str:
+    """One entity-path part for a MuJoCo name (slashes, spaces ... escaped)."""
+    return rr.escape_entity_path_part(part)
+
+
+def body_entity_paths(info: Any) -> list[str]:
+    """Entity path of every body, mirroring the body tree: ``/world/<root>/<child>/...``.
+
+    Parameters
+    ----------
+    info : ModelInfo
+
+    Returns
+    -------
+    list[str]
+        ``nbody`` paths; body 0 (the world) is ``/world``.
+    """
+    paths = [sc.WORLD]
+    for b in range(1, info.nbody):
+        parent = int(info.body_parentid[b])
+        paths.append(f"{paths[parent]}/{escape(info.body_names[b])}")
+    return paths
+
+
+def _fsl(values: np.ndarray, dtype: Any = np.float64) -> pa.Array:
+    """(m, w) array -> arrow FixedSizeList<w> (zero-copy for contiguous float64)."""
+    values = np.ascontiguousarray(values, dtype=dtype)
+    flat = values.reshape(values.shape[0], int(np.prod(values.shape[1:])))
+    return pa.FixedSizeListArray.from_arrays(pa.array(flat.reshape(-1)), flat.shape[1])
+
+
+def _raw_column(field: str, values: pa.Array, lengths: np.ndarray | None = None
+                ) -> rr.ComponentColumn:
+    desc = rr.ComponentDescriptor(sc.raw_component(field), archetype=sc.RAW_ARCHETYPE)
+    return rr.ComponentColumn(desc, rr.AnyBatchValue(desc, values), lengths=lengths)
+
+
+def _bits(a: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=np.float64).view(np.uint64)
+
+
+def _rgba8(rgba: Any) -> list[int]:
+    c = np.clip(np.asarray(rgba, dtype=np.float64).reshape(-1)[:4], 0.0, 1.0)
+    if c.size < 4:
+        c = np.concatenate([c, np.ones(4 - c.size)])
+    return [round(float(v) * 255) for v in c]
+
+
+def _jsonable(x: Any) -> Any:
+    return Report(model="", steps=0, checks=[], info={"x": x}).to_dict()["info"]["x"]
+
+
+def _geom_type(t: Any) -> str:
+    if isinstance(t, str):
+        return t.lower().removeprefix("mjgeom_")
+    return _GEOM_TYPES.get(int(t), f"type{int(t)}")
+
+
+def _geom_body(g: dict, info: Any) -> int:
+    if "body_id" in g:
+        return int(g["body_id"])
+    b = g.get("body", 0)
+    if isinstance(b, str):
+        return info.body_names.index(b)
+    return int(b)
+
+
+class RerunSink:
+    """Record a checked run with rerun (see :mod:`attitude_lab.record.schema` for the layout).
+
+    Parameters
+    ----------
+    info : ModelInfo
+        The model being simulated.
+    meta : dict
+        Run settings (seed, integrator, timestep, tolerances, keyframe, scenario, ...), stored
+        in the recording properties.
+    save : path, optional
+        Write the recording to this .rrd file (validated by the caller).
+    grpc_url : str, optional
+        Also stream to the viewer or proxy at this ``rerun+http://.../proxy`` URL.
+    description : str, optional
+        Where the stream goes, for the messages of ``finish``/``abort``.
+    """
+
+    def __init__(self, info: Any, meta: dict[str, Any], *, save: Path | None = None,
+                 grpc_url: str | None = None, description: str | None = None) -> None:
+        from attitude_lab.record.blueprint import default_blueprint
+
+        if save is None and grpc_url is None:
+            raise ValueError("RerunSink needs a file to save to or a viewer URL")
+        self.info = info
+        self.meta = dict(meta)
+        self.path = Path(save) if save is not None else None
+        self.grpc_url = grpc_url
+        self.description = description
+        self._closed = False
+        self._steps = 0
+        self._last_step = -1
+        self._last_time = math.nan
+        self._builder = ReportBuilder(info.name)
+        self._flag_state: dict[tuple[str, str], bool] = {}
+        self._fail_state: dict[str, bool] = {}
+        self._fail_events: dict[str, int] = {}
+        self._path_last: dict[int, np.ndarray] = {}
+        self._created = _dt.datetime.now(_dt.UTC)
+        self._prepare_model()
+
+        self.rec = rr.RecordingStream(sc.APPLICATION_ID, recording_id=str(uuid.uuid4()))
+        sinks: list[Any] = []
+        if self.path is not None:
+            sinks.append(rr.FileSink(str(self.path)))
+        if grpc_url is not None:
+            sinks.append(rr.GrpcSink(grpc_url))
+        self.rec.set_sinks(*sinks, default_blueprint=default_blueprint(info, self))
+        self._log_static()
+        self._send_properties(status="running")
+
+    # --- model-derived layout ----------------------------------------------------------------
+
+    def _prepare_model(self) -> None:
+        info = self.info
+        self.body_paths = body_entity_paths(info)
+        self.body_parent = np.asarray(info.body_parentid, dtype=np.int64)
+        jtype = np.asarray(info.jnt_type)
+        self.free_bodies: list[tuple[int, int]] = []     # (body, dof adr of the free joint)
+        self.ball_bodies: list[tuple[int, int]] = []
+        for j in range(info.njnt):
+            b = int(info.jnt_bodyid[j])
+            if jtype[j] == JOINT_FREE:
+                self.free_bodies.append((b, int(info.jnt_dofadr[j])))
+            elif jtype[j] == JOINT_BALL:
+                self.ball_bodies.append((b, int(info.jnt_dofadr[j])))
+        self.scalar_joints = [j for j in range(info.njnt)
+                              if jtype[j] in (JOINT_HINGE, JOINT_SLIDE)]
+        rotating = [b for b, _ in self.free_bodies + self.ball_bodies]
+        others = [b for b in range(1, info.nbody) if b not in rotating]
+        self.plot_bodies = (rotating + others)[:MAX_PLOTTED_BODIES]
+        self.path_stride = max(1, round(PATH_INTERVAL_S / float(info.timestep)))
+        self.body_label = [escape(n) for n in info.body_names]
+        self._dense_layout = sc.dense_layout(info)
+        self._dense_width = sum(w for _, w in self._dense_layout)
+
+    def _axis_length(self, body: int) -> float:
+        ext = 0.0
+        for g in self.info.geoms:
+            if _geom_body(g, self.info) == body:
+                size = np.asarray(g.get("size", [0.0]), dtype=np.float64)
+                if _geom_type(g.get("type", 6)) == "plane":
+                    continue
+                ext = max(ext, float(np.max(np.abs(size[:3]))) +
+                          float(np.linalg.norm(g.get("pos", np.zeros(3)))))
+        if ext == 0.0:
+            ext = 0.05
+        return 1.5 * ext
+
+    # --- static content -----------------------------------------------------------------------
+
+    def _log_static(self) -> None:
+        rec = self.rec
+        info = self.info
+        name = f"{info.name} {self._created.strftime('%Y-%m-%d %H:%M:%S')} UTC"
+        rec.send_recording_name(name)
+        rec.log(sc.WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        for b in range(1, info.nbody):
+            rec.log(self.body_paths[b], rr.TransformAxes3D(self._axis_length(b)), static=True)
+        self._log_geoms()
+        palette = [[230, 120, 40, 255], [40, 160, 230, 255], [120, 200, 60, 255],
+                   [200, 60, 160, 255]]
+        for i, (b, _) in enumerate(self.free_bodies):
+            rec.log(f"{sc.PATHS}/{self.body_label[b]}",
+                    rr.LineStrips3D([], colors=[palette[i % len(palette)]],
+                                    radii=rr.Radius.ui_points(1.5)), static=True)
+        self._log_series_names()
+        rec.log(sc.MODEL, rr.AnyValues(**{sc.INFO_JSON: sc.model_info_to_json(info),
+                                         "format": sc.RECORDING_FORMAT}), static=True)
+        rec.log(sc.MODEL_XML, rr.TextDocument(info.xml or "", media_type="text/plain"),
+                static=True)
+
+    def _log_geoms(self) -> None:
+        rec = self.rec
+        info = self.info
+        for i, g in enumerate(info.geoms):
+            b = _geom_body(g, info)
+            gname = g.get("name") or f"geom{i}"
+            path = f"{self.body_paths[b]}/geoms/{escape(gname)}"
+            pos = np.asarray(g.get("pos", np.zeros(3)), dtype=np.float64)
+            quat = np.asarray(g.get("quat", [1.0, 0.0, 0.0, 0.0]), dtype=np.float64)
+            size = np.asarray(g.get("size", np.zeros(3)), dtype=np.float64).reshape(-1)
+            size = np.concatenate([size, np.zeros(max(0, 3 - size.size))])
+            color = [_rgba8(g.get("rgba", [0.7, 0.7, 0.7, 1.0]))]
+            kind = _geom_type(g.get("type", 6))
+            solid = rr.components.FillMode.Solid
+            shape: Any
+            if kind == "box":
+                shape = rr.Boxes3D(half_sizes=[size[:3]], colors=color, fill_mode=solid)
+            elif kind == "sphere":
+                shape = rr.Ellipsoids3D(half_sizes=[[size[0]] * 3], colors=color,
+                                        fill_mode=solid)
+            elif kind == "ellipsoid":
+                shape = rr.Ellipsoids3D(half_sizes=[size[:3]], colors=color, fill_mode=solid)
+            elif kind == "capsule":
+                shape = rr.Capsules3D(lengths=[2 * size[1]], radii=[size[0]],
+                                      translations=[[0.0, 0.0, -size[1]]], colors=color,
+                                      fill_mode=solid)
+            elif kind == "cylinder":
+                shape = rr.Cylinders3D(lengths=[2 * size[1]], radii=[size[0]], colors=color,
+                                       fill_mode=solid)
+            elif kind == "plane":
+                hx = size[0] if size[0] > 0 else 5.0
+                hy = size[1] if size[1] > 0 else 5.0
+                shape = rr.Boxes3D(half_sizes=[[hx, hy, 0.0]], colors=color, fill_mode=solid)
+            elif kind == "mesh" and "vertices" in g and "faces" in g:
+                shape = rr.Mesh3D(vertex_positions=np.asarray(g["vertices"], np.float32),
+                                  triangle_indices=np.asarray(g["faces"], np.uint32),
+                                  albedo_factor=color[0])
+            else:
+                continue   # hfield, sdf, mesh without vertices: not drawn
+            rec.log(path, rr.Transform3D(translation=pos,
+                                         quaternion=al.quat_wxyz_to_xyzw(quat)), static=True)
+            rec.log(path, shape, static=True)
+
+    def _log_series_names(self) -> None:
+        rec = self.rec
+        info = self.info
+        for b in self.plot_bodies:
+            lab = self.body_label[b]
+            rec.log(f"{sc.PLOTS}/attitude/quat/{lab}",
+                    rr.SeriesLines(names=[f"{info.body_names[b]} q{c}" for c in "wxyz"]),
+                    static=True)
+            rec.log(f"{sc.PLOTS}/attitude/euler_zyx/{lab}",
+                    rr.SeriesLines(names=[f"{info.body_names[b]} {c}"
+                                          for c in ("yaw", "pitch", "roll")]), static=True)
+        for b, _ in self.free_bodies + self.ball_bodies:
+            if b in self.plot_bodies:
+                rec.log(f"{sc.PLOTS}/rates/omega_body/{self.body_label[b]}",
+                        rr.SeriesLines(names=[f"{info.body_names[b]} ω{c}" for c in "xyz"]),
+                        static=True)
+        if self.scalar_joints:
+            rec.log(f"{sc.PLOTS}/rates/joints",
+                    rr.SeriesLines(names=[info.jnt_names[j] or f"joint{j}"
+                                          for j in self.scalar_joints]), static=True)
+        if info.nu:
+            rec.log(f"{sc.PLOTS}/controls",
+                    rr.SeriesLines(names=[n or f"actuator{i}"
+                                          for i, n in enumerate(info.actuator_names)]),
+                    static=True)
+        for s in range(min(len(info.sensor_names), MAX_PLOTTED_SENSORS)):
+            dim = int(info.sensor_dim[s])
+            nm = info.sensor_names[s] or f"sensor{s}"
+            rec.log(f"{sc.PLOTS}/sensors/{escape(nm)}",
+                    rr.SeriesLines(names=[nm] if dim == 1 else [f"{nm}[{i}]"
+                                                                for i in range(dim)]),
+                    static=True)
+
+    def _properties(self, status: str, report: Report | None, reason: str | None
+                    ) -> dict[str, Any]:
+        import mujoco
+
+        meta = self.meta
+        props: dict[str, Any] = {
+            "recording_format": sc.RECORDING_FORMAT,
+            "project": "attitude-lab",
+            "project_version": al.__version__,
+            "mujoco_version": mujoco.__version__,
+            "rerun_version": rr.__version__,
+            "numpy_version": np.__version__,
+            "python_version": platform.python_version(),
+            "model": self.info.name,
+            "xml_sha256": self.info.xml_hash,
+            "integrator": str(meta.get("integrator", self.info.integrator)),
+            "timestep": float(meta.get("timestep", self.info.timestep)),
+            "seed": json.dumps(_jsonable(meta.get("seed"))),
+            "keyframe": json.dumps(_jsonable(meta.get("keyframe"))),
+            "scenario": json.dumps(_jsonable(meta.get("scenario"))),
+            "tolerances": json.dumps(_jsonable(meta.get("tolerances", {}))),
+            "meta": json.dumps(_jsonable(meta)),
+            "command": " ".join(sys.argv),
+            "created_utc": self._created.isoformat(),
+            "status": status,
+            "reason": reason or "",
+            "steps_recorded": int(self._steps),
+            "report": json.dumps(report.to_dict()) if report is not None else "",
+        }
+        return props
+
+    def _send_properties(self, status: str, report: Report | None = None,
+                         reason: str | None = None) -> None:
+        self.rec.send_property(sc.PROPERTY_NAME,
+                               rr.AnyValues(**self._properties(status, report, reason)))
+
+    # --- per chunk ----------------------------------------------------------------------------
+
+    def add(self, chunk: Any, checks: list[ChunkCheck]) -> None:
+        """Send one chunk: poses, plots, events and the float64 data (see schema)."""
+        if self._closed:
+            raise RecordingError("recording already closed")
+        n = len(chunk)
+        if n == 0:
+            return
+        step = np.asarray(chunk.step, dtype=np.int64)
+        time = np.asarray(chunk.time, dtype=np.float64)
+        idx = [rr.TimeColumn(sc.TIMELINE_STEP, sequence=step),
+               rr.TimeColumn(sc.TIMELINE_TIME, duration=time)]
+        self._send_raw(chunk, idx)
+        self._send_poses(chunk, idx)
+        self._send_plots(chunk, checks, idx)
+        self._send_paths(chunk, step, time)
+        self._send_events(chunk, checks, step, time)
+        self._builder.add(step, time, checks)
+        self._steps += n
+        self._last_step = int(step[-1])
+        self._last_time = float(time[-1])
+
+    def _send_raw(self, chunk: Any, idx: list[rr.TimeColumn]) -> None:
+        n = len(chunk)
+        dense = np.empty((n, self._dense_width))
+        col = 0
+        for f, w in self._dense_layout:
+            if w == 0:
+                continue
+            a = np.asarray(getattr(chunk, f), dtype=np.float64)
+            if f in ("xpos", "xquat", "xmat"):
+                a = a[:, 1:]
+            dense[:, col:col + w] = a.reshape(n, w)
+            col += w
+        # the world body only where it is not the identity pose (in MuJoCo: never)
+        world = np.concatenate([np.asarray(chunk.xpos, dtype=np.float64)[:, 0],
+                                np.asarray(chunk.xquat, dtype=np.float64)[:, 0],
+                                np.asarray(chunk.xmat, dtype=np.float64)[:, 0].reshape(n, 9)],
+                               axis=1)
+        odd = np.any(_bits(world) != _bits(sc.WORLD_KINEMATICS)[None], axis=1)
+        world_vals = world[odd]
+        # next state only where it is not the next row's state (always on the last row)
+        sparse = {}
+        for f, base in (("qpos_next", chunk.qpos), ("qvel_next", chunk.qvel)):
+            nxt = np.asarray(getattr(chunk, f), dtype=np.float64).reshape(n, -1)
+            base = np.asarray(base, dtype=np.float64).reshape(n, -1)
+            need = np.ones(n, dtype=bool)
+            if nxt.shape[1]:
+                need[:-1] = np.any(_bits(nxt[:-1]) != _bits(base[1:]), axis=1)
+            sparse[f] = (nxt[need], need.astype(np.int32))
+        first_only = np.zeros(n, dtype=np.int32)
+        first_only[0] = 1
+        ck = sc.checksum([dense, world_vals, sparse["qpos_next"][0], sparse["qvel_next"][0]], n)
+        cols = [_raw_column(sc.CHECKSUM_FIELD, _fsl(ck[None], np.uint64), first_only),
+                _raw_column(sc.DENSE_FIELD, _fsl(dense)),
+                _raw_column(sc.WORLD_FIELD, _fsl(world_vals), odd.astype(np.int32))]
+        for f in sc.NEXT_FIELDS:
+            vals, lengths = sparse[f]
+            if vals.shape[1]:
+                cols.append(_raw_column(f, _fsl(vals), lengths))
+        self.rec.send_columns(sc.RAW, indexes=idx, columns=cols, strict=True)
+
+    def _send_poses(self, chunk: Any, idx: list[rr.TimeColumn]) -> None:
+        nb = self.info.nbody
+        if nb < 2:
+            return
+        xpos = np.asarray(chunk.xpos, dtype=np.float64)
+        xquat = np.asarray(chunk.xquat, dtype=np.float64)
+        xmat = np.asarray(chunk.xmat, dtype=np.float64)
+        parent = self.body_parent[1:]
+        # pose of each body in its parent's frame: q_parent_body = q_world_parent* ⊗ q_world_body,
+        # p_parent_body = R_world_parentᵀ (p_world_body - p_world_parent)
+        q_parent_body = al.quat_multiply(al.quat_conjugate(xquat[:, parent]), xquat[:, 1:])
+        d_world = xpos[:, 1:] - xpos[:, parent]
+        p_parent_body = np.einsum("nbji,nbj->nbi", xmat[:, parent], d_world)
+        q_xyzw = al.quat_wxyz_to_xyzw(q_parent_body).astype(np.float32)
+        p32 = p_parent_body.astype(np.float32)
+        for i, b in enumerate(range(1, nb)):
+            self.rec.send_columns(
+                self.body_paths[b], indexes=idx,
+                columns=rr.Transform3D.columns(translation=p32[:, i], quaternion=q_xyzw[:, i]),
+                strict=True)
+
+    def _send_plots(self, chunk: Any, checks: list[ChunkCheck], idx: list[rr.TimeColumn]
+                    ) -> None:
+        rec = self.rec
+        info = self.info
+        if self.plot_bodies:
+            pb = np.asarray(self.plot_bodies)
+            q = np.asarray(chunk.xquat, dtype=np.float64)[:, pb]
+            euler, _ = al.euler_from_quat(q, "zyx", intrinsic=True, return_lock=True)
+            for i, b in enumerate(self.plot_bodies):
+                lab = self.body_label[b]
+                rec.send_columns(f"{sc.PLOTS}/attitude/quat/{lab}", indexes=idx,
+                                 columns=rr.Scalars.columns(scalars=q[:, i]), strict=True)
+                rec.send_columns(f"{sc.PLOTS}/attitude/euler_zyx/{lab}", indexes=idx,
+                                 columns=rr.Scalars.columns(scalars=euler[:, i]), strict=True)
+        qvel = np.asarray(chunk.qvel, dtype=np.float64)
+        for b, adr in self.free_bodies + self.ball_bodies:
+            if b not in self.plot_bodies:
+                continue
+            off = 3 if (b, adr) in self.free_bodies else 0
+            rec.send_columns(f"{sc.PLOTS}/rates/omega_body/{self.body_label[b]}", indexes=idx,
+                             columns=rr.Scalars.columns(scalars=qvel[:, adr + off:adr + off + 3]),
+                             strict=True)
+        if self.scalar_joints:
+            dofs = np.asarray([int(info.jnt_dofadr[j]) for j in self.scalar_joints])
+            rec.send_columns(f"{sc.PLOTS}/rates/joints", indexes=idx,
+                             columns=rr.Scalars.columns(scalars=qvel[:, dofs]), strict=True)
+        if info.nu:
+            rec.send_columns(f"{sc.PLOTS}/controls", indexes=idx,
+                             columns=rr.Scalars.columns(scalars=np.asarray(chunk.ctrl)),
+                             strict=True)
+        sd = np.asarray(chunk.sensordata, dtype=np.float64)
+        for s in range(min(len(info.sensor_names), MAX_PLOTTED_SENSORS)):
+            adr, dim = int(info.sensor_adr[s]), int(info.sensor_dim[s])
+            nm = info.sensor_names[s] or f"sensor{s}"
+            rec.send_columns(f"{sc.PLOTS}/sensors/{escape(nm)}", indexes=idx,
+                             columns=rr.Scalars.columns(scalars=sd[:, adr:adr + dim]),
+                             strict=True)
+        for c in checks:
+            self._send_check(c, idx)
+
+    def _send_check(self, c: ChunkCheck, idx: list[rr.TimeColumn]) -> None:
+        rec = self.rec
+        e = np.asarray(c.errors, dtype=np.float64)
+        n = e.shape[0]
+        lab = escape(c.name)
+        first = c.name not in self._fail_state
+        if first:
+            unit = f" [{c.unit}]" if c.unit else ""
+            rec.log(f"{sc.PLOTS}/checks/{lab}",
+                    rr.SeriesLines(names=[f"log10 {c.name}{unit}", f"log10 tolerance {c.name}"],
+                                   widths=[1.5, 1.0]), static=True)
+            self._fail_state[c.name] = False
+            self._fail_events[c.name] = 0
+        tol = float(c.tolerance)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            log_e = np.log10(np.maximum(e, 10.0 ** LOG10_FLOOR))
+            log_t = math.log10(tol) if 0.0 < tol < math.inf else math.nan
+        vals = np.column_stack([log_e, np.full(n, log_t)])
+        rec.send_columns(f"{sc.PLOTS}/checks/{lab}", indexes=idx,
+                         columns=rr.Scalars.columns(scalars=vals), strict=True)
+        if any(w in c.name.lower() for w in _CONSERVATION_WORDS):
+            path = f"{sc.PLOTS}/conservation/{lab}"
+            if first:
+                rec.log(path, rr.SeriesLines(names=[c.name, f"tolerance {c.name}"]),
+                        static=True)
+            t_lin = tol if math.isfinite(tol) else math.nan
+            rec.send_columns(path, indexes=idx,
+                             columns=rr.Scalars.columns(
+                                 scalars=np.column_stack([e, np.full(n, t_lin)])),
+                             strict=True)
+
+    def _send_paths(self, chunk: Any, step: np.ndarray, time: np.ndarray) -> None:
+        if not self.free_bodies:
+            return
+        rows = np.flatnonzero(step % self.path_stride == 0)
+        if rows.size == 0:
+            return
+        xpos = np.asarray(chunk.xpos, dtype=np.float64)
+        idx = [rr.TimeColumn(sc.TIMELINE_STEP, sequence=step[rows]),
+               rr.TimeColumn(sc.TIMELINE_TIME, duration=time[rows])]
+        for b, _ in self.free_bodies:
+            pts = xpos[rows, b]
+            prev = self._path_last.get(b, pts[0])
+            starts = np.concatenate([prev[None], pts[:-1]])
+            segs = np.stack([starts, pts], axis=1).astype(np.float32)   # (m, 2, 3)
+            self._path_last[b] = pts[-1]
+            self.rec.send_columns(f"{sc.PATHS}/{self.body_label[b]}", indexes=idx,
+                                  columns=rr.LineStrips3D.columns(strips=segs), strict=True)
+
+    def _send_events(self, chunk: Any, checks: list[ChunkCheck], step: np.ndarray,
+                     time: np.ndarray) -> None:
+        events: list[tuple[int, str, str]] = []      # (row, level, text)
+        for c in checks:
+            for flag, mask in c.step_flags.items():
+                m = np.asarray(mask, dtype=bool)
+                if m.size == 0:
+                    continue
+                key = (c.name, flag)
+                prev = self._flag_state.get(key, False)
+                d = np.diff(np.concatenate([[prev], m]).astype(np.int8))
+                label = flag.replace("_", " ")
+                events += [(int(r), "WARN", f"{label} entered ({c.name})")
+                           for r in np.flatnonzero(d > 0)]
+                events += [(int(r), "INFO", f"{label} left ({c.name})")
+                           for r in np.flatnonzero(d < 0)]
+                self._flag_state[key] = bool(m[-1])
+            if c.informational:
+                continue
+            e = np.asarray(c.errors, dtype=np.float64)
+            with np.errstate(invalid="ignore"):
+                fail = e > c.tolerance
+            prev = self._fail_state.get(c.name, False)
+            d = np.diff(np.concatenate([[prev], fail]).astype(np.int8))
+            for r in np.flatnonzero(d > 0):
+                k = self._fail_events.get(c.name, 0)
+                self._fail_events[c.name] = k + 1
+                if k < MAX_FAILURE_EVENTS:
+                    wi = int(c.worst_item[r]) if len(c.worst_item) else -1
+                    item = c.items[wi] if 0 <= wi < len(c.items) else "?"
+                    unit = f" {c.unit}" if c.unit else ""
+                    events.append((int(r), "ERROR",
+                                   f"check {c.name} failed: error {e[r]:.3g}{unit} > tolerance "
+                                   f"{c.tolerance:.3g} at {item} (step {int(step[r])}, "
+                                   f"t = {time[r]:.6g} s)"))
+                elif k == MAX_FAILURE_EVENTS:
+                    events.append((int(r), "ERROR", f"check {c.name}: further failures are "
+                                                    f"not logged as events"))
+            self._fail_state[c.name] = bool(fail[-1]) if fail.size else prev
+        if events:
+            self._send_text(events, step, time)
+
+    def _send_text(self, events: list[tuple[int, str, str]], step: np.ndarray,
+                   time: np.ndarray) -> None:
+        events.sort(key=lambda ev: ev[0])
+        rows = np.asarray([ev[0] for ev in events])
+        self.rec.send_columns(
+            sc.EVENTS,
+            indexes=[rr.TimeColumn(sc.TIMELINE_STEP, sequence=step[rows]),
+                     rr.TimeColumn(sc.TIMELINE_TIME, duration=time[rows])],
+            columns=rr.TextLog.columns(text=[ev[2] for ev in events],
+                                       level=[ev[1] for ev in events]),
+            strict=True)
+
+    # --- the end --------------------------------------------------------------------------------
+
+    def _where(self) -> str:
+        parts = []
+        if self.path is not None:
+            parts.append(str(self.path))
+        if self.description:
+            parts.append(self.description)
+        return " and ".join(parts)
+
+    def _close(self) -> None:
+        self._closed = True
+        self.rec.flush()
+        self.rec.disconnect()
+
+    def _event_at_end(self, level: str, text: str) -> None:
+        if self._last_step < 0:
+            return
+        self._send_text([(0, level, text)], np.asarray([self._last_step]),
+                        np.asarray([self._last_time]))
+
+    def finish(self, report: Report) -> str | None:
+        """Store the final report, close the stream; returns what was written where."""
+        if self._closed:
+            return None
+        verdict = "passed" if report.passed else "FAILED"
+        self._event_at_end("INFO" if report.passed else "ERROR",
+                           f"run finished after {report.steps} steps: {verdict}")
+        self._send_properties(status="complete", report=report)
+        self._close()
+        return f"recording saved to {self._where()}" + self._size_note()
+
+    def abort(self, reason: str) -> str | None:
+        """Close the stream after an interruption or divergence, keeping every chunk sent.
+
+        The properties get ``status = "interrupted"`` and the report of the recorded steps.
+        """
+        if self._closed:
+            return None
+        self._event_at_end("CRITICAL", f"run stopped: {reason}")
+        partial = self._builder.finish({"partial": True, "reason": reason})
+        self._send_properties(status="interrupted", report=partial, reason=reason)
+        self._close()
+        if self._steps == 0:
+            return f"recording (no steps) saved to {self._where()}"
+        return (f"recording of steps 0-{self._last_step} saved to {self._where()} "
+                f"(run stopped: {reason})" + self._size_note())
+
+    def _size_note(self) -> str:
+        if self.path is None or not self.path.exists():
+            return ""
+        size = os.path.getsize(self.path)
+        return f" ({size / 1e6:.1f} MB)"
