@@ -401,6 +401,15 @@ class Simulation:
                                m.nu) for _ in range(self.n_buffers)]
         self._slot = 0
 
+    def set_policy(self, policy: Any) -> None:
+        """Replace the policy before :meth:`run` (calls its ``reset(info)``, re-picks
+        ``mode``)."""
+        self.policy = policy if policy is not None else ConstantPolicy(self.data.ctrl.copy())
+        reset = getattr(self.policy, "reset", None)
+        if callable(reset):
+            reset(self.info)
+        self.mode = "rollout" if is_open_loop(self.policy) else "loop"
+
     # ------------------------------------------------------------------ setup
     def _resolve_keyframe(self, keyframe: str | int | None) -> int | None:
         if keyframe is None:

@@ -99,7 +99,8 @@ class RandomPolicy:
     """Smooth random controls within ``ctrlrange``, reproducible from a seed.
 
     Controls are piecewise-cubic (smoothstep) interpolations between knots drawn uniformly in
-    each actuator's range every ``period`` seconds; unlimited actuators use
+    each actuator's range every ``period`` seconds of simulated time (step × dt); unlimited
+    actuators use
     ``[-unlimited_scale, unlimited_scale]``. The sequence depends only on ``seed``, the step
     index and ``dt`` — not on how the run is chunked.
 
@@ -122,6 +123,7 @@ class RandomPolicy:
         self._lo = self._hi = np.zeros(0)
         self._knots = np.zeros((0, 0))
         self._rng = np.random.default_rng(self.seed)
+        self._dt = 0.0
 
     def reset(self, info: ModelInfo) -> None:
         r = np.asarray(info.ctrl_range, dtype=np.float64).reshape(info.nu, 2)
@@ -131,6 +133,7 @@ class RandomPolicy:
         self._lo, self._hi = lo, hi
         self._rng = np.random.default_rng(self.seed)
         self._knots = np.zeros((0, info.nu))
+        self._dt = float(info.timestep)
 
     def _ensure(self, n_knots: int) -> None:
         have = self._knots.shape[0]
@@ -152,7 +155,8 @@ class RandomPolicy:
         return self._at(t)
 
     def __call__(self, step, time, qpos, qvel, sensordata) -> np.ndarray:
-        return self._at(np.array([float(time)]))[0]
+        # by step index (not data.time), so that it matches open_loop() exactly
+        return self._at(np.array([step * self._dt]))[0]
 
 
 class SequencePolicy:
