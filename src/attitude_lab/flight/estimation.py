@@ -1,0 +1,182 @@
+"""Attitude estimators from gyro and accelerometer: a complementary filter and Mahony's filter.
+
+Both keep ``q_world_body`` (w, x, y, z), propagate it with the exact exponential update
+``q ⊗ exp(ω dt / 2)`` — the same update MuJoCo's integrator applies, so with a perfect gyro
+the prediction reproduces the simulation's orientation to rounding — and correct the TILT
+with the accelerometer, whose direction is the body's "up" when the vehicle is not
+accelerating (specific force ``Rᵀ(a − g)``). Gyro and accelerometer carry no heading
+information: yaw is open-loop (it drifts with an uncorrected gyro z bias); the reports give
+the total error and the tilt error separately.
+
+Accelerometer gating: during manoeuvres (a flip at low thrust, a hard turn) the specific force
+is far from ``|g|`` and its direction is not "up". A correction is applied only while
+``| |a| − |g| | <= gate · |g|``; the gate is a parameter (``gate=inf`` turns it off).
+
+Written against :mod:`attitude_lab.flight.quatops`, so the same code runs on the project's
+vectorized quaternion functions (``ops=PROJECT``) or on plain floats (``ops=FLOAT``, the
+default in the flight loop); the tests require both to agree.
+
+Conventions: docs/conventions.md. ``gyro_body`` rad/s and ``accel_body`` m/s², body frame.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from attitude_lab.flight.quatops import FLOAT, FloatOps, ProjectOps
+
+ESTIMATORS = ("complementary", "mahony")
+
+
+def _tuple(q: Any) -> tuple[float, ...]:
+    return tuple(float(x) for x in q)
+
+
+class _Base:
+    name = "base"
+
+    def __init__(self, q0: Any = (1.0, 0.0, 0.0, 0.0), *, gravity: float = 9.81,
+                 gate: float = 0.15, ops: FloatOps | ProjectOps = FLOAT) -> None:
+        if not (gravity > 0):
+            raise ValueError(f"gravity must be > 0 (m/s²), got {gravity}")
+        if not (gate > 0):
+            raise ValueError(f"gate must be > 0 (fraction of |g|), got {gate}")
+        self.ops = ops
+        self.gravity = float(gravity)
+        self.gate = float(gate)
+        self.reset(q0)
+
+    def reset(self, q0: Any = (1.0, 0.0, 0.0, 0.0)) -> None:
+        """Restart from the orientation ``q0`` (w, x, y, z) with zero bias estimate."""
+        q = self.ops.normalize(q0)
+        self.q = q
+        self.bias = (0.0, 0.0, 0.0)
+        self.accel_used = False
+
+    def _accel_direction(self, accel_body: Any) -> tuple[float, float, float] | None:
+        ax, ay, az = float(accel_body[0]), float(accel_body[1]), float(accel_body[2])
+        n = math.sqrt(ax * ax + ay * ay + az * az)
+        if n == 0.0 or abs(n - self.gravity) > self.gate * self.gravity:
+            return None
+        return (ax / n, ay / n, az / n)
+
+    @property
+    def q_world_body(self) -> tuple[float, float, float, float]:
+        """The current estimate as 4 floats (w, x, y, z)."""
+        return _tuple(self.q)  # type: ignore[return-value]
+
+
+class ComplementaryFilter(_Base):
+    """Gyro prediction blended with the accelerometer's tilt, time constant ``tau``.
+
+    Each step: ``q⁻ = q ⊗ exp(ω dt/2)``; the measured up direction in world coordinates
+    ``u = R(q⁻) â`` should be ``e_z``; the shortest rotation taking ``u`` to ``e_z`` (a
+    horizontal axis, so heading is untouched) is applied in the WORLD frame for the fraction
+    ``dt / tau`` of its angle: ``q = exp(dt/tau · θ n) ⊗ q⁻``. A steady gyro bias ``b``
+    leaves a tilt error of about ``|b| tau``.
+
+    Parameters
+    ----------
+    q0 : (4,) quaternion (w, x, y, z)
+        Initial estimate.
+    tau : float
+        Time constant of the accelerometer correction, seconds.
+    gravity : float
+        ``|g|``, m/s².
+    gate : float
+        Use the accelerometer only while its norm is within ``gate·|g|`` of ``|g|``.
+    ops : quatops backend
+    """
+
+    name = "complementary"
+
+    def __init__(self, q0: Any = (1.0, 0.0, 0.0, 0.0), *, tau: float = 1.0,
+                 gravity: float = 9.81, gate: float = 0.15,
+                 ops: FloatOps | ProjectOps = FLOAT) -> None:
+        if not (tau > 0):
+            raise ValueError(f"tau must be > 0 seconds, got {tau}")
+        self.tau = float(tau)
+        super().__init__(q0, gravity=gravity, gate=gate, ops=ops)
+
+    def update(self, gyro_body: Any, accel_body: Any, dt: float) -> Any:
+        """One step; returns the new estimate ``q_world_body`` (backend's quaternion type)."""
+        ops = self.ops
+        q = ops.integrate(self.q, gyro_body, dt)
+        d = self._accel_direction(accel_body)
+        self.accel_used = d is not None
+        if d is not None:
+            u = ops.rotate(q, d)
+            ux, uy, uz = float(u[0]), float(u[1]), float(u[2])
+            s = math.sqrt(ux * ux + uy * uy)
+            if s > 1e-12:
+                angle = math.atan2(s, uz) * min(1.0, dt / self.tau)
+                # axis u × e_z = (uy, -ux, 0) / s
+                q = ops.multiply(ops.exp((uy / s * angle, -ux / s * angle, 0.0)), q)
+        self.q = q
+        return q
+
+
+class MahonyFilter(_Base):
+    """Mahony, Hamel & Pflimlin (2008) explicit complementary filter with bias estimation.
+
+    ``v̂ = R(q)ᵀ e_z`` (estimated up, body frame), ``e = â × v̂``;
+    ``b ← b − k_I e dt``; ``q ← q ⊗ exp((ω − b + k_P e) dt / 2)``. The integral term
+    removes a constant gyro bias in roll and pitch (and in yaw only while the vehicle is
+    tilted: the accelerometer cannot see heading).
+
+    Parameters
+    ----------
+    q0 : (4,) quaternion (w, x, y, z)
+    kp : float
+        Proportional gain, rad/s per unit error.
+    ki : float
+        Integral (bias) gain, rad/s² per unit error.
+    gravity, gate, ops : see :class:`ComplementaryFilter`.
+    """
+
+    name = "mahony"
+
+    def __init__(self, q0: Any = (1.0, 0.0, 0.0, 0.0), *, kp: float = 1.0, ki: float = 0.3,
+                 gravity: float = 9.81, gate: float = 0.15,
+                 ops: FloatOps | ProjectOps = FLOAT) -> None:
+        if not (kp >= 0 and ki >= 0):
+            raise ValueError(f"kp and ki must be >= 0, got kp={kp}, ki={ki}")
+        self.kp = float(kp)
+        self.ki = float(ki)
+        super().__init__(q0, gravity=gravity, gate=gate, ops=ops)
+
+    def update(self, gyro_body: Any, accel_body: Any, dt: float) -> Any:
+        """One step; returns the new estimate ``q_world_body`` (backend's quaternion type)."""
+        ops = self.ops
+        bx, by, bz = self.bias
+        wx = float(gyro_body[0]) - bx
+        wy = float(gyro_body[1]) - by
+        wz = float(gyro_body[2]) - bz
+        d = self._accel_direction(accel_body)
+        self.accel_used = d is not None
+        if d is not None:
+            v = ops.rotate_inverse(self.q, (0.0, 0.0, 1.0))
+            vx, vy, vz = float(v[0]), float(v[1]), float(v[2])
+            ex = d[1] * vz - d[2] * vy
+            ey = d[2] * vx - d[0] * vz
+            ez = d[0] * vy - d[1] * vx
+            ki = self.ki * dt
+            self.bias = (bx - ki * ex, by - ki * ey, bz - ki * ez)
+            kp = self.kp
+            wx += kp * ex
+            wy += kp * ey
+            wz += kp * ez
+        self.q = ops.integrate(self.q, (wx, wy, wz), dt)
+        return self.q
+
+
+def make_estimator(name: str, q0: Any = (1.0, 0.0, 0.0, 0.0), *, gravity: float = 9.81,
+                   ops: FloatOps | ProjectOps = FLOAT, **params: float
+                   ) -> ComplementaryFilter | MahonyFilter:
+    """``"complementary"`` or ``"mahony"`` with its parameters (see the classes)."""
+    if name == "complementary":
+        return ComplementaryFilter(q0, gravity=gravity, ops=ops, **params)
+    if name == "mahony":
+        return MahonyFilter(q0, gravity=gravity, ops=ops, **params)
+    raise ValueError(f"unknown estimator {name!r}; expected one of {', '.join(ESTIMATORS)}")
