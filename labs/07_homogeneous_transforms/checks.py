@@ -1,0 +1,97 @@
+"""Lab 07 checks: homogeneous transforms and kinematic chains (eqs. 23-24) on the
+quadrotor's two-axis camera gimbal.
+
+The quadrotor flies (perturbed thrusts) while its gimbal slews; the chain world -> body ->
+gimbal_yaw -> gimbal_pitch -> camera is read from MuJoCo (xpos/xmat, site_xpos/site_xmat),
+and the camera pose MuJoCo computes is the reference for the student's chain.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+import attitude_lab as al
+from attitude_lab.grading.build import cases, quat_of_matrix, quats_from_outputs, rows
+from attitude_lab.grading.checks import Check, Ghost, Mistake
+from attitude_lab.sim import samples
+
+TITLE = "Homogeneous transforms and kinematic chains: the quadrotor's camera gimbal"
+FUNCTIONS = ["transform_from", "transform_inverse", "transform_point", "compose",
+             "chain"]
+
+
+def _T(R: np.ndarray, p: np.ndarray) -> np.ndarray:
+    return al.transform_from(R, p)
+
+
+def build_checks(rng: np.random.Generator) -> list[Check]:
+    checks = []
+    qc = samples.quadrotor_camera(rng, n_samples=30)
+    n = len(qc["time"])
+    labels = [f"MuJoCo quadrotor at t = {t:.3f} s" for t in qc["time"]]
+    R_wb, p_wb = qc["R_world_quadrotor"], qc["p_world_quadrotor"]
+    T_wb = _T(R_wb, p_wb)
+    row_T = np.zeros_like(T_wb)
+    row_T[:, :3, :3] = R_wb
+    row_T[:, 3, :3] = p_wb
+    row_T[:, 3, 3] = 1
+    checks.append(Check(
+        name="transform_from: quadrotor pose (eq. 23)", func="transform_from",
+        cases=cases(R_wb, p_wb), expected=rows(T_wb), points=1, tol=1e-12, labels=labels,
+        description="T_world_body from MuJoCo's xmat and xpos.",
+        mistakes=[Mistake("translation_in_row", rows(row_T)),
+                  Mistake("transposed", rows(np.swapaxes(T_wb, 1, 2)),
+                          message="your T is transposed: R goes in the top-left block as is, "
+                          "p in the last column, [0 0 0 1] in the bottom row (eq. 23).")]))
+
+    T_wc = _T(qc["R_world_camera"], qc["p_world_camera"])
+    T_cw = al.transform_inverse(T_wc)
+    wrong_inv = T_cw.copy()
+    wrong_inv[:, :3, 3] = -qc["p_world_camera"]
+    checks.append(Check(
+        name="transform_inverse: T_camera_world", func="transform_inverse", cases=cases(T_wc),
+        expected=rows(T_cw), points=2, tol=1e-9, labels=labels,
+        description="The inverse of MuJoCo's camera pose T_world_camera.",
+        mistakes=[Mistake("inverse_translation", rows(wrong_inv)),
+                  Mistake("transposed", rows(np.swapaxes(T_wc, 1, 2)),
+                          message="you transposed T. Only the rotation block of a transform "
+                          "is inverted by transposing: T⁻¹ = [Rᵀ  -Rᵀ p; 0 1].")]))
+
+    pc, pw = qc["points_camera"], qc["points_world"]
+    checks.append(Check(
+        name="transform_point: camera-frame points to world (eq. 24)", func="transform_point",
+        cases=cases(T_wc, pc), expected=rows(pw), points=2, tol=1e-9, labels=labels,
+        description="World coordinates of points seen in the camera frame, from MuJoCo's "
+                    "camera pose (site_xmat, site_xpos).",
+        mistakes=[Mistake("inverse", rows(al.transform_points(T_cw, pc)),
+                          message="you applied the INVERSE transform: T_world_camera maps "
+                          "camera coordinates to world coordinates, [r_world; 1] = T "
+                          "[r_camera; 1] (eq. 24)."),
+                  Mistake("transposed", rows(np.einsum("nji,nj->ni", T_wc[:, :3, :3], pc)
+                                             + T_wc[:, :3, 3]))]))
+
+    chain = qc["T_parent_child"]  # world->body, body->yaw, yaw->pitch, pitch->camera
+    T_w_yaw = _T(qc["R_world_gimbal_yaw"], qc["p_world_gimbal_yaw"])
+    checks.append(Check(
+        name="compose: T_world_yaw = T_world_body @ T_body_yaw vs MuJoCo", func="compose",
+        cases=cases(chain[0], chain[1]), expected=rows(T_w_yaw), points=2, tol=1e-9,
+        labels=labels,
+        description="Pose of the gimbal's yaw body from the quadrotor pose and the yaw "
+                    "body's pose in the quadrotor frame; compared with MuJoCo's xpos/xmat.",
+        mistakes=[Mistake("product_order", rows(chain[1] @ chain[0]))]))
+
+    Ts = [np.stack([c[i] for c in chain]) for i in range(n)]
+    checks.append(Check(
+        name="chain: world -> body -> yaw -> pitch -> camera vs MuJoCo camera", func="chain",
+        cases=cases(Ts), expected=rows(T_wc), points=3, tol=1e-9, labels=labels,
+        description="T_world_camera from the chain of parent-child transforms; compared with "
+                    "MuJoCo's camera site pose.",
+        mistakes=[Mistake("product_order",
+                          [chain[3][i] @ chain[2][i] @ chain[1][i] @ chain[0][i]
+                           for i in range(n)])],
+        ghost=Ghost(body="camera", time=qc["time"], q_world_body=al.quat_from_matrix(
+                        qc["R_world_camera"]), p_world_body=qc["p_world_camera"],
+                    half_size=(0.02, 0.015, 0.03),
+                    to_quat=lambda outs: quats_from_outputs(
+                        outs, lambda T: quat_of_matrix(np.asarray(T).reshape(4, 4)[:3, :3])))))
+    return checks
