@@ -161,6 +161,63 @@ def test_conjugate_matches_mju_negQuat(rng: np.random.Generator) -> None:
     assert err == 0.0
 
 
+def test_hamilton_basis_matches_mju_mulQuat() -> None:
+    """Eq. (9): i² = j² = k² = ijk = −1, and the whole 4x4 table of basis products."""
+    basis = np.eye(4)  # 1, i, j, k as (w, x, y, z)
+    for a in basis:
+        for b in basis:
+            expected = np.empty(4)
+            mujoco.mju_mulQuat(expected, a, b)
+            assert np.array_equal(al.quat_multiply(a, b), expected)
+    one, i, j, k = basis
+    minus_one = -one
+    for u in (i, j, k):
+        assert np.array_equal(al.quat_multiply(u, u), minus_one)
+    assert np.array_equal(al.quat_multiply(al.quat_multiply(i, j), k), minus_one)
+    assert np.array_equal(al.quat_multiply(i, j), k)  # ij = k, not −k (Hamilton, not JPL)
+
+
+def test_conjugate_of_product_matches_mujoco(rng: np.random.Generator) -> None:
+    """Eq. (21): (p ⊗ q)* = q* ⊗ p*, the left side computed by MuJoCo."""
+    p = random_quats(rng)
+    q = random_quats(rng)
+    expected = mj_loop(mujoco.mju_negQuat, 4, mj_loop(mujoco.mju_mulQuat, 4, p, q))
+    got = al.quat_multiply(al.quat_conjugate(q), al.quat_conjugate(p))
+    err = max_err(got, expected)
+    report("q* ⊗ p* / mju_negQuat(mju_mulQuat(p, q))", err)
+    assert err < TOL
+
+
+def test_norm_normalize_inverse_match_mju_normalize4(rng: np.random.Generator) -> None:
+    """Eqs. (15)–(17) on NON-unit quaternions: the norm, q/|q|, and q ⊗ q⁻¹ = 1."""
+    q = random_quats(rng) * 10.0 ** rng.uniform(-3, 3, size=(N, 1))
+    normalized = q.copy()
+    norms = np.array([mujoco.mju_normalize4(row) for row in normalized])
+    got_norm = al.quat_norm(q)
+    err = float(np.max(np.abs(got_norm - norms) / norms))
+    report("quat_norm / mju_normalize4 (relative)", err)
+    assert err < TOL
+    assert max_err(al.quat_normalize(q), normalized) < TOL
+    identity = mj_loop(mujoco.mju_mulQuat, 4, q, al.quat_inverse(q))
+    assert max_err(identity, np.broadcast_to([1.0, 0.0, 0.0, 0.0], identity.shape)) < TOL
+    identity = mj_loop(mujoco.mju_mulQuat, 4, al.quat_inverse(q), q)
+    assert max_err(identity, np.broadcast_to([1.0, 0.0, 0.0, 0.0], identity.shape)) < TOL
+
+
+def test_basic_rotations_match_mujoco(rng: np.random.Generator) -> None:
+    """Eq. (5): rot_x/rot_y/rot_z equal MuJoCo's matrix of an axis-angle quaternion."""
+    angle = rng.uniform(-2 * np.pi, 2 * np.pi, size=N)
+    worst = 0.0
+    for rot, axis in ((al.rot_x, [1.0, 0.0, 0.0]), (al.rot_y, [0.0, 1.0, 0.0]),
+                      (al.rot_z, [0.0, 0.0, 1.0])):
+        axes = np.broadcast_to(np.array(axis), (N, 3))
+        q = mj_loop(mujoco.mju_axisAngle2Quat, 4, axes, angle)
+        expected = mj_loop(mujoco.mju_quat2Mat, 9, q).reshape(N, 3, 3)
+        worst = max(worst, max_err(rot(angle), expected))
+    report("rot_x/rot_y/rot_z / mju_quat2Mat(mju_axisAngle2Quat)", worst)
+    assert worst < TOL
+
+
 # ----------------------------------------------------------------------------- mju_quat2Mat
 def test_matrix_from_quat_matches_mju_quat2Mat(rng: np.random.Generator) -> None:
     q = random_quats(rng)
