@@ -599,8 +599,8 @@ class Simulation:
         step = start + j
         return SimulationDiverged(
             f"simulation of {self.name!r} diverged at step {step} (t = {t:.6g} s): {why}; "
-            f"the {step} steps before it were kept and checked (try a smaller --timestep "
-            "or another --integrator)", step=step, time=t)
+            f"the {step} steps before it were kept and checked (try a smaller timestep "
+            "or another integrator)", step=step, time=t)
 
     def run(self, n_steps: int) -> Iterator[Chunk]:
         """Simulate ``n_steps`` steps from the current state, yielding :class:`Chunk` s.
@@ -620,6 +620,10 @@ class Simulation:
         end = self.step + n_steps
         state = self.initial_state()
         pending: tuple[_Job, _Buffers, int, int] | None = None
+        # MuJoCo prints warnings itself; collect them into our one message instead
+        messages: list[str] = []
+        old_handler = mujoco.get_mju_user_warning()
+        mujoco.set_mju_user_warning(messages.append)
         try:
             for i in range(len(starts)):
                 if self.mode == "rollout":
@@ -648,7 +652,8 @@ class Simulation:
                             and np.isfinite(buf.sens[bad]).all()):
                         why.append("the state became NaN/Inf")
                     if warnings.any():
-                        why.append(f"MuJoCo warning {self._warning_text(warnings)}")
+                        text = f" ({messages[0].strip()})" if messages else ""
+                        why.append(f"MuJoCo warning {self._warning_text(warnings)}{text}")
                     err = self._diverged(buf, s, bad, " and ".join(why) or "bad state")
                     self.step = s + bad
                     self._sync(buf.state[bad])
@@ -662,6 +667,7 @@ class Simulation:
         finally:
             if pending is not None:
                 pending[0].result()   # never leave a thread writing into our buffers
+            mujoco.set_mju_user_warning(old_handler)
 
     def _take(self, start: int, end: int, state: np.ndarray) -> tuple[_Buffers, int, int]:
         buf = self._ring[self._slot]

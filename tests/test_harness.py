@@ -1,0 +1,259 @@
+"""The simulation harness: loading, capture timing, buffers, policies, divergence, bad input."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from attitude_lab.errors import ModelError, SimulationDiverged, UsageError
+from attitude_lab.sim.harness import INTEGRATORS, Simulation, copy_chunk, extract_model_info
+from attitude_lab.sim.models import list_models, load_model, load_model_string
+from attitude_lab.sim.policies import ConstantPolicy, KeyframePolicy, RandomPolicy
+
+MODELS = Path(__file__).parent / "models"
+TEST_MODELS = sorted(p for p in MODELS.glob("*.xml")
+                     if p.stem not in ("malformed", "static_only", "diverges"))
+
+
+class Feedback:
+    """Wrap an open-loop policy as a feedback policy (no ``open_loop``): forces loop mode."""
+
+    def __init__(self, inner):
+        self.inner = inner
+        self.calls = 0
+
+    def reset(self, info):
+        self.inner.reset(info)
+
+    def __call__(self, step, time, qpos, qvel, sensordata):
+        self.calls += 1
+        return self.inner(step, time, qpos, qvel, sensordata)
+
+
+def _collect(sim, n):
+    return [copy_chunk(c) for c in sim.run(n)]
+
+
+def _concat(chunks, field):
+    return np.concatenate([getattr(c, field) for c in chunks])
+
+
+def test_bundled_models_listed_with_descriptions():
+    names = dict(list_models())
+    assert {"free_body", "quadrotor", "gimbal"} <= set(names)
+    assert all(names[n] for n in ("free_body", "quadrotor", "gimbal"))
+
+
+@pytest.mark.parametrize("path", [*TEST_MODELS, "quadrotor"], ids=lambda p: Path(p).stem)
+@pytest.mark.parametrize("mode", ["rollout", "loop"])
+def test_every_row_is_one_instant(path, mode):
+    """Row k's xpos/xquat/xmat/site_* are MuJoCo's kinematics of row k's qpos, bit for bit,
+    across chunk boundaries (the post-mj_step trap), and qpos_next is the next row's qpos."""
+    model, name = load_model(path)
+    pol = RandomPolicy(3)
+    sim = Simulation(model, name=name, random_state=True, seed=2,
+                     policy=pol if mode == "rollout" else Feedback(pol), chunk_size=37)
+    assert sim.mode == mode
+    chunks = _collect(sim, 100)
+    d = mujoco.MjData(sim.model)
+    qpos, qpos_next = _concat(chunks, "qpos"), _concat(chunks, "qpos_next")
+    np.testing.assert_array_equal(qpos[1:], qpos_next[:-1])
+    np.testing.assert_array_equal(_concat(chunks, "step"), np.arange(100))
+    for c in chunks:
+        for k in (0, len(c) - 1):
+            d.qpos[:] = c.qpos[k]
+            mujoco.mj_kinematics(sim.model, d)
+            np.testing.assert_array_equal(c.xpos[k], d.xpos)
+            np.testing.assert_array_equal(c.xquat[k], d.xquat)
+            np.testing.assert_array_equal(c.xmat[k], d.xmat.reshape(-1, 3, 3))
+            np.testing.assert_array_equal(c.site_xpos[k], d.site_xpos)
+            np.testing.assert_array_equal(c.site_xmat[k], d.site_xmat.reshape(-1, 3, 3))
+
+
+@pytest.mark.parametrize("path", [MODELS / "nested_euler_degrees.xml",
+                                  MODELS / "extrinsic_radians_ball.xml", "quadrotor"],
+                         ids=lambda p: Path(p).stem)
+def test_matches_plain_mj_step_loop(path):
+    """Same trajectory, controls and user sensordata as a bare mj_step loop on the user's
+    model (the capture sensors change nothing; sensor row k belongs to qpos row k)."""
+    model, name = load_model(path)
+    sim = Simulation(model, name=name, keyframe=0 if model.nkey else None,
+                     policy=RandomPolicy(5), chunk_size=50)
+    chunks = _collect(sim, 120)
+    m = sim.model
+    d = mujoco.MjData(m)
+    if model.nkey:
+        mujoco.mj_resetDataKeyframe(m, d, 0)
+    ctrl = _concat(chunks, "ctrl")
+    sens = _concat(chunks, "sensordata")
+    qpos = _concat(chunks, "qpos")
+    assert sens.shape == (120, model.nsensordata)
+    for k in range(120):
+        np.testing.assert_array_equal(qpos[k], d.qpos)
+        d.ctrl[:] = ctrl[k]
+        mujoco.mj_step(m, d)
+        np.testing.assert_array_equal(sens[k], d.sensordata)   # pre-step values
+    np.testing.assert_array_equal(chunks[-1].qpos_next[-1], d.qpos)
+
+
+def test_rollout_and_loop_are_bit_identical():
+    model, name = load_model("quadrotor")
+    a = _collect(Simulation(model, name=name, keyframe="hover", policy=RandomPolicy(1),
+                            chunk_size=64), 300)
+    sim_b = Simulation(model, name=name, keyframe="hover", policy=Feedback(RandomPolicy(1)),
+                       chunk_size=64)
+    b = _collect(sim_b, 300)
+    assert sim_b.policy.calls == 300
+    for f in ("qpos", "qvel", "ctrl", "sensordata", "xquat", "xmat", "site_xmat"):
+        np.testing.assert_array_equal(_concat(a, f), _concat(b, f), err_msg=f)
+
+
+def test_buffers_are_reused_and_memory_bounded():
+    model, name = load_model("free_body")
+    sim = Simulation(model, name=name, keyframe="spin_major", chunk_size=100, n_buffers=3)
+    seen = []
+    for c in sim.run(1000):
+        seen.append(c.qpos)
+    assert len(seen) == 10
+    assert np.shares_memory(seen[0], seen[3])     # ring of 3 buffers
+    assert not np.shares_memory(seen[0], seen[1])
+    assert sim.step == 1000
+    assert sim.data.time == pytest.approx(1000 * sim.model.opt.timestep)
+
+
+def test_runs_continue_from_the_current_state():
+    model, name = load_model("free_body")
+    one = Simulation(model, name=name, keyframe="spin_intermediate", chunk_size=64)
+    whole = _collect(one, 200)
+    two = Simulation(model, name=name, keyframe="spin_intermediate", chunk_size=64)
+    first, second = _collect(two, 120), _collect(two, 80)
+    np.testing.assert_array_equal(_concat(whole, "qpos"), _concat(first + second, "qpos"))
+    np.testing.assert_array_equal(_concat(second, "step"), np.arange(120, 200))
+
+
+def test_random_state_is_valid_and_seeded():
+    model, name = load_model(MODELS / "extrinsic_radians_ball.xml")
+    s1 = Simulation(model, name=name, random_state=True, seed=7)
+    s2 = Simulation(model, name=name, random_state=True, seed=7)
+    s3 = Simulation(model, name=name, random_state=True, seed=8)
+    np.testing.assert_array_equal(s1.data.qpos, s2.data.qpos)
+    assert not np.array_equal(s1.data.qpos, s3.data.qpos)
+    q = s1.data.qpos
+    for j in range(model.njnt):
+        a = model.jnt_qposadr[j]
+        if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE:
+            assert np.linalg.norm(q[a + 3:a + 7]) == pytest.approx(1, abs=1e-12)
+        elif model.jnt_type[j] == mujoco.mjtJoint.mjJNT_BALL:
+            assert np.linalg.norm(q[a:a + 4]) == pytest.approx(1, abs=1e-12)
+            if model.jnt_limited[j]:
+                angle = 2 * np.arccos(min(1.0, abs(q[a])))
+                assert angle <= model.jnt_range[j, 1]
+    assert np.any(s1.data.qvel != 0)
+
+
+def test_random_policy_within_range_smooth_and_chunk_independent():
+    model, name = load_model("quadrotor")
+    info = extract_model_info(model, name)
+    p = RandomPolicy(4)
+    p.reset(info)
+    c = p.open_loop(0, 2000, info.timestep)
+    lo, hi = info.ctrl_range[:, 0], info.ctrl_range[:, 1]
+    finite = np.isfinite(lo)
+    assert np.all(c[:, finite] >= lo[finite]) and np.all(c[:, finite] <= hi[finite])
+    assert np.abs(np.diff(c, axis=0)).max() < 0.1 * (hi - lo)[finite].max()
+    q = RandomPolicy(4)
+    q.reset(info)
+    np.testing.assert_array_equal(np.concatenate([q.open_loop(0, 700, info.timestep),
+                                                  q.open_loop(700, 1300, info.timestep)]), c)
+    np.testing.assert_array_equal(p(123, 0.0, None, None, None), c[123])
+
+
+def test_default_policy_holds_keyframe_controls():
+    model, name = load_model("quadrotor")
+    sim = Simulation(model, name=name, keyframe="hover")
+    c = next(iter(sim.run(10)))
+    np.testing.assert_array_equal(c.ctrl, np.tile(model.key_ctrl[0], (10, 1)))
+    kp = KeyframePolicy(model, "hover")
+    np.testing.assert_array_equal(kp.ctrl, model.key_ctrl[0])
+    with pytest.raises(ValueError, match="nu"):
+        Simulation(model, name=name, policy=ConstantPolicy([1.0]))
+
+
+def test_model_info_fields():
+    model, name = load_model("quadrotor")
+    info = extract_model_info(model, name)
+    assert info.body_names[0] == "world" and info.nbody == model.nbody
+    assert info.nsite == model.nsite and info.nu == model.nu
+    assert "hover" in info.keyframes
+    assert len(info.xml_hash) == 64 and "<mujoco" in info.xml
+    assert {"gyro", "accelerometer", "framequat"} <= set(info.sensor_types)
+    assert len(info.geoms) == model.ngeom and {"type", "size", "pos", "quat",
+                                               "rgba"} <= set(info.geoms[0])
+    assert info.integrator in INTEGRATORS
+    assert np.shape(info.qpos0) == (model.nq,)
+    fb = extract_model_info(*load_model("free_body"))
+    assert fb.torque_free is True
+    assert info.torque_free is False and info.torque_free_reason
+
+
+def test_divergence_keeps_rows_and_names_step():
+    model, name = load_model(MODELS / "diverges.xml")
+    sim = Simulation(model, name=name, keyframe="stretched", chunk_size=8)
+    kept = []
+    with pytest.raises(SimulationDiverged) as ei:
+        for c in sim.run(100):
+            kept.append(copy_chunk(c))
+    e = ei.value
+    assert sum(len(c) for c in kept) == e.step > 0
+    assert e.time == pytest.approx(e.step * model.opt.timestep)
+    assert f"step {e.step}" in str(e) and "t = " in str(e)
+    assert all(np.isfinite(c.qpos_next).all() for c in kept)
+
+
+def test_load_errors_are_model_errors(tmp_path):
+    with pytest.raises(ModelError, match="not found"):
+        load_model(tmp_path / "missing.xml")
+    with pytest.raises(ModelError, match=r"malformed\.xml:4:.*bogus"):
+        load_model(MODELS / "malformed.xml")
+    broken = tmp_path / "broken.xml"
+    broken.write_text("<mujoco>\n<worldbody>\n<body>\n</bodyx>\n</worldbody>\n</mujoco>\n")
+    with pytest.raises(ModelError, match=r"broken\.xml:3: malformed XML"):
+        load_model(broken)
+    with pytest.raises(ModelError, match=r"known: .*free_body"):
+        load_model("no_such_model")
+    with pytest.raises(ModelError, match="no moving body"):
+        load_model(MODELS / "static_only.xml")
+
+
+def test_bad_settings_are_usage_errors():
+    model, name = load_model("free_body")
+    with pytest.raises(UsageError, match=r"keyframes: .*spin_major"):
+        Simulation(model, name=name, keyframe="nope")
+    with pytest.raises(UsageError, match=r"expected one of .*rk4"):
+        Simulation(model, name=name, integrator="leapfrog")
+    for bad in (0.0, -1e-3, float("nan")):
+        with pytest.raises(UsageError, match="timestep"):
+            Simulation(model, name=name, timestep=bad)
+    sim = Simulation(model, name=name)
+    with pytest.raises(UsageError, match="positive"):
+        next(iter(sim.run(0)))
+
+
+def test_integrator_and_timestep_override_do_not_touch_the_model():
+    model, name = load_model("free_body")
+    sim = Simulation(model, name=name, integrator="rk4", timestep=5e-4)
+    assert sim.info.integrator == "rk4" and sim.info.timestep == 5e-4
+    assert model.opt.timestep == 1e-3 and model.opt.integrator != INTEGRATORS["rk4"]
+
+
+def test_model_from_string():
+    xml = ("<mujoco><worldbody><body><joint type='hinge'/><geom size='0.1'/></body>"
+           "</worldbody></mujoco>")
+    model, name = load_model_string(xml, "tiny")
+    sim = Simulation(model, name=name)
+    c = next(iter(sim.run(5)))
+    assert c.xpos.shape == (5, 2, 3)
+    assert sim.info.body_names == ["world", "body1"]
