@@ -10,7 +10,16 @@ the total error and the tilt error separately.
 
 Accelerometer gating: during manoeuvres (a flip at low thrust, a hard turn) the specific force
 is far from ``|g|`` and its direction is not "up". A correction is applied only while
-``| |a| − |g| | <= gate · |g|``; the gate is a parameter (``gate=inf`` turns it off).
+``| |a| − |f| | <= gate · |g|`` with ``|f|`` the expected specific force (``|g|`` unaided);
+the gate is a parameter (``gate=inf`` turns it off).
+
+A multirotor's accelerometer is a poor "up" sensor: without aerodynamic drag it measures the
+thrust, which is always along body z; its direction equals "up" only on average, when the
+vehicle does not accelerate. In a sustained tilt (a 20° step, a figure eight) an unaided
+filter is pulled towards "body z is up" and its tilt error grows to a good part of the tilt.
+Passing ``accel_world`` (the vehicle's acceleration from a velocity source: GPS, motion
+capture, here the simulation's velocity) makes the expected specific force ``a − g`` and
+removes that error (velocity-aided attitude estimation).
 
 Written against :mod:`attitude_lab.flight.quatops`, so the same code runs on the project's
 vectorized quaternion functions (``ops=PROJECT``) or on plain floats (``ops=FLOAT``, the
@@ -37,7 +46,7 @@ class _Base:
     name = "base"
 
     def __init__(self, q0: Any = (1.0, 0.0, 0.0, 0.0), *, gravity: float = 9.81,
-                 gate: float = 0.15, ops: FloatOps | ProjectOps = FLOAT) -> None:
+                 gate: float = 0.05, ops: FloatOps | ProjectOps = FLOAT) -> None:
         if not (gravity > 0):
             raise ValueError(f"gravity must be > 0 (m/s²), got {gravity}")
         if not (gate > 0):
@@ -54,10 +63,24 @@ class _Base:
         self.bias = (0.0, 0.0, 0.0)
         self.accel_used = False
 
-    def _accel_direction(self, accel_body: Any) -> tuple[float, float, float] | None:
+    def _reference(self, accel_world: Any) -> tuple[tuple[float, float, float], float]:
+        """Expected specific-force direction (world) and magnitude."""
+        if accel_world is None:
+            return (0.0, 0.0, 1.0), self.gravity
+        fx = float(accel_world[0])
+        fy = float(accel_world[1])
+        fz = float(accel_world[2]) + self.gravity
+        n = math.sqrt(fx * fx + fy * fy + fz * fz)
+        if n < 1e-6:
+            return (0.0, 0.0, 1.0), 0.0
+        return (fx / n, fy / n, fz / n), n
+
+    def _accel_direction(self, accel_body: Any, expected: float
+                         ) -> tuple[float, float, float] | None:
         ax, ay, az = float(accel_body[0]), float(accel_body[1]), float(accel_body[2])
         n = math.sqrt(ax * ax + ay * ay + az * az)
-        if n == 0.0 or abs(n - self.gravity) > self.gate * self.gravity:
+        if n == 0.0 or expected < 0.5 * self.gravity \
+                or abs(n - expected) > self.gate * self.gravity:
             return None
         return (ax / n, ay / n, az / n)
 
@@ -92,27 +115,39 @@ class ComplementaryFilter(_Base):
     name = "complementary"
 
     def __init__(self, q0: Any = (1.0, 0.0, 0.0, 0.0), *, tau: float = 1.0,
-                 gravity: float = 9.81, gate: float = 0.15,
+                 gravity: float = 9.81, gate: float = 0.05,
                  ops: FloatOps | ProjectOps = FLOAT) -> None:
         if not (tau > 0):
             raise ValueError(f"tau must be > 0 seconds, got {tau}")
         self.tau = float(tau)
         super().__init__(q0, gravity=gravity, gate=gate, ops=ops)
 
-    def update(self, gyro_body: Any, accel_body: Any, dt: float) -> Any:
-        """One step; returns the new estimate ``q_world_body`` (backend's quaternion type)."""
+    def update(self, gyro_body: Any, accel_body: Any, dt: float,
+               accel_world: Any = None) -> Any:
+        """One step; returns the new estimate ``q_world_body`` (backend's quaternion type).
+
+        ``accel_world`` (optional, m/s², world frame) is the vehicle's acceleration from a
+        velocity source: the expected specific force is then ``a − g`` instead of ``−g``
+        (velocity-aided; without it the filter assumes the vehicle is not accelerating).
+        """
         ops = self.ops
         q = ops.integrate(self.q, gyro_body, dt)
-        d = self._accel_direction(accel_body)
+        r, expected = self._reference(accel_world)
+        d = self._accel_direction(accel_body, expected)
         self.accel_used = d is not None
         if d is not None:
             u = ops.rotate(q, d)
             ux, uy, uz = float(u[0]), float(u[1]), float(u[2])
-            s = math.sqrt(ux * ux + uy * uy)
+            # shortest rotation taking the measured direction u onto the expected r
+            cx = uy * r[2] - uz * r[1]
+            cy = uz * r[0] - ux * r[2]
+            cz = ux * r[1] - uy * r[0]
+            s = math.sqrt(cx * cx + cy * cy + cz * cz)
             if s > 1e-12:
-                angle = math.atan2(s, uz) * min(1.0, dt / self.tau)
-                # axis u × e_z = (uy, -ux, 0) / s
-                q = ops.multiply(ops.exp((uy / s * angle, -ux / s * angle, 0.0)), q)
+                angle = math.atan2(s, ux * r[0] + uy * r[1] + uz * r[2]) \
+                    * min(1.0, dt / self.tau)
+                k = angle / s
+                q = ops.multiply(ops.exp((cx * k, cy * k, cz * k)), q)
         self.q = q
         return q
 
@@ -138,7 +173,7 @@ class MahonyFilter(_Base):
     name = "mahony"
 
     def __init__(self, q0: Any = (1.0, 0.0, 0.0, 0.0), *, kp: float = 1.0, ki: float = 0.3,
-                 gravity: float = 9.81, gate: float = 0.15,
+                 gravity: float = 9.81, gate: float = 0.05,
                  ops: FloatOps | ProjectOps = FLOAT) -> None:
         if not (kp >= 0 and ki >= 0):
             raise ValueError(f"kp and ki must be >= 0, got kp={kp}, ki={ki}")
@@ -146,17 +181,22 @@ class MahonyFilter(_Base):
         self.ki = float(ki)
         super().__init__(q0, gravity=gravity, gate=gate, ops=ops)
 
-    def update(self, gyro_body: Any, accel_body: Any, dt: float) -> Any:
-        """One step; returns the new estimate ``q_world_body`` (backend's quaternion type)."""
+    def update(self, gyro_body: Any, accel_body: Any, dt: float,
+               accel_world: Any = None) -> Any:
+        """One step; returns the new estimate ``q_world_body`` (backend's quaternion type).
+
+        ``accel_world``: see :meth:`ComplementaryFilter.update`.
+        """
         ops = self.ops
         bx, by, bz = self.bias
         wx = float(gyro_body[0]) - bx
         wy = float(gyro_body[1]) - by
         wz = float(gyro_body[2]) - bz
-        d = self._accel_direction(accel_body)
+        r, expected = self._reference(accel_world)
+        d = self._accel_direction(accel_body, expected)
         self.accel_used = d is not None
         if d is not None:
-            v = ops.rotate_inverse(self.q, (0.0, 0.0, 1.0))
+            v = ops.rotate_inverse(self.q, r)
             vx, vy, vz = float(v[0]), float(v[1]), float(v[2])
             ex = d[1] * vz - d[2] * vy
             ey = d[2] * vx - d[0] * vz

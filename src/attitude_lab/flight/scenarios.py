@@ -58,6 +58,7 @@ from attitude_lab.flight.quatops import get_ops
 from attitude_lab.sim.capture import Chunk, ModelInfo
 
 DEFAULT_SCENARIO = "flip"
+AIDING = ("none", "velocity")
 
 # Reference table columns (one row per step).
 MODE_POSITION, MODE_ATTITUDE, MODE_OPEN_THRUST = 0, 1, 2
@@ -367,6 +368,12 @@ class ScenarioRun:
             raise UsageError(f"unknown estimator {estimator!r}; expected one of "
                              f"{', '.join(ESTIMATORS)}")
         self.fly_on_estimate = bool(_opt(args, "fly_on_estimate", False))
+        aiding = _opt(args, "estimator_aiding", "none")
+        if aiding not in AIDING:
+            raise UsageError(f"--estimator-aiding must be one of {', '.join(AIDING)}, got "
+                             f"{aiding!r}")
+        self.aiding = aiding == "velocity"
+        self._v_prev = [0.0, 0.0, 0.0]
         backend = _opt(args, "flight_math", "float")
         try:
             self.ops = get_ops(backend)
@@ -432,7 +439,8 @@ class ScenarioRun:
         self._rotor_ids = [int(i) for i in self.geometry.actuator_ids]
         self.config = {
             "scenario": spec.name, "controller": controller, "estimator": estimator,
-            "fly_on_estimate": self.fly_on_estimate, "seed": self.seed,
+            "fly_on_estimate": self.fly_on_estimate, "estimator_aiding": aiding,
+            "seed": self.seed,
             "gyro_noise_rad_s": imu_spec.gyro_noise, "accel_noise_m_s2": imu_spec.accel_noise,
             "gyro_bias_rad_s": list(imu_spec.gyro_bias),
             "accel_bias_m_s2": list(imu_spec.accel_bias), "euler_wrap": euler_wrap,
@@ -508,7 +516,14 @@ class ScenarioRun:
         gyro, accel = self.imu.read(k, sensordata)
         est = self.estimator
         if k > 0:
-            est.update(gyro, accel, dt)
+            if self.aiding:
+                # the accelerometer read now is the previous step's: (v_k - v_{k-1}) / dt
+                vp = self._v_prev
+                est.update(gyro, accel, dt, ((v[0] - vp[0]) / dt, (v[1] - vp[1]) / dt,
+                                             (v[2] - vp[2]) / dt))
+            else:
+                est.update(gyro, accel, dt)
+        self._v_prev = v
         qe = est.q
         qew, qex, qey, qez = float(qe[0]), float(qe[1]), float(qe[2]), float(qe[3])
         bias = est.bias
@@ -898,6 +913,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--estimator", choices=ESTIMATORS, default="mahony",
                    help="attitude estimator run from the IMU, compared with MuJoCo's attitude "
                         "every step (default: mahony)")
+    g.add_argument("--estimator-aiding", choices=AIDING, default="none",
+                   help="none: the estimator assumes the vehicle does not accelerate (plain "
+                        "IMU); velocity: it is given the vehicle's acceleration from the "
+                        "(true) velocity, as from GPS or motion capture (default: none)")
     g.add_argument("--fly-on-estimate", action="store_true",
                    help="close the loop on the estimated attitude and the gyro instead of "
                         "the true state")
