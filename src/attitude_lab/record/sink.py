@@ -188,6 +188,16 @@ class RerunSink:
         rotating = [b for b, _ in self.free_bodies + self.ball_bodies]
         others = [b for b in range(1, info.nbody) if b not in rotating]
         self.plot_bodies = (rotating + others)[:MAX_PLOTTED_BODIES]
+        self.omega_bodies = [(b, adr + 3) for b, adr in self.free_bodies
+                             if b in self.plot_bodies]
+        self.omega_bodies += [(b, adr) for b, adr in self.ball_bodies if b in self.plot_bodies]
+        cols = [np.arange(int(info.sensor_adr[s]), int(info.sensor_adr[s]) +
+                          int(info.sensor_dim[s]))
+                for s in range(min(len(info.sensor_names), MAX_PLOTTED_SENSORS))]
+        self.sensor_cols = np.concatenate(cols) if cols else np.zeros(0, dtype=np.int64)
+        self.scalar_dofs = np.asarray([int(info.jnt_dofadr[j]) for j in self.scalar_joints],
+                                      dtype=np.int64)
+        self._check_names: list[str] | None = None
         self.path_stride = max(1, round(PATH_INTERVAL_S / float(info.timestep)))
         self.body_label = [escape(n) for n in info.body_names]
         self._dense_layout = sc.dense_layout(info)
@@ -273,21 +283,22 @@ class RerunSink:
             rec.log(path, shape, static=True)
 
     def _log_series_names(self) -> None:
+        """Static series names; one entity per plot (one row per step for all its series)."""
         rec = self.rec
         info = self.info
-        for b in self.plot_bodies:
-            lab = self.body_label[b]
-            rec.log(f"{sc.PLOTS}/attitude/quat/{lab}",
-                    rr.SeriesLines(names=[f"{info.body_names[b]} q{c}" for c in "wxyz"]),
+        names = [info.body_names[b] for b in self.plot_bodies]
+        if names:
+            rec.log(f"{sc.PLOTS}/attitude/quat",
+                    rr.SeriesLines(names=[f"{n} q{c}" for n in names for c in "wxyz"]),
                     static=True)
-            rec.log(f"{sc.PLOTS}/attitude/euler_zyx/{lab}",
-                    rr.SeriesLines(names=[f"{info.body_names[b]} {c}"
+            rec.log(f"{sc.PLOTS}/attitude/euler_zyx",
+                    rr.SeriesLines(names=[f"{n} {c}" for n in names
                                           for c in ("yaw", "pitch", "roll")]), static=True)
-        for b, _ in self.free_bodies + self.ball_bodies:
-            if b in self.plot_bodies:
-                rec.log(f"{sc.PLOTS}/rates/omega_body/{self.body_label[b]}",
-                        rr.SeriesLines(names=[f"{info.body_names[b]} ω{c}" for c in "xyz"]),
-                        static=True)
+        if self.omega_bodies:
+            rec.log(f"{sc.PLOTS}/rates/omega_body",
+                    rr.SeriesLines(names=[f"{info.body_names[b]} ω{c}"
+                                          for b, _ in self.omega_bodies for c in "xyz"]),
+                    static=True)
         if self.scalar_joints:
             rec.log(f"{sc.PLOTS}/rates/joints",
                     rr.SeriesLines(names=[info.jnt_names[j] or f"joint{j}"
@@ -297,13 +308,13 @@ class RerunSink:
                     rr.SeriesLines(names=[n or f"actuator{i}"
                                           for i, n in enumerate(info.actuator_names)]),
                     static=True)
-        for s in range(min(len(info.sensor_names), MAX_PLOTTED_SENSORS)):
-            dim = int(info.sensor_dim[s])
-            nm = info.sensor_names[s] or f"sensor{s}"
-            rec.log(f"{sc.PLOTS}/sensors/{escape(nm)}",
-                    rr.SeriesLines(names=[nm] if dim == 1 else [f"{nm}[{i}]"
-                                                                for i in range(dim)]),
-                    static=True)
+        if self.sensor_cols.size:
+            labels = []
+            for s in range(min(len(info.sensor_names), MAX_PLOTTED_SENSORS)):
+                dim = int(info.sensor_dim[s])
+                nm = info.sensor_names[s] or f"sensor{s}"
+                labels += [nm] if dim == 1 else [f"{nm}[{i}]" for i in range(dim)]
+            rec.log(f"{sc.PLOTS}/sensors", rr.SeriesLines(names=labels), static=True)
 
     def _properties(self, status: str, report: Report | None, reason: str | None
                     ) -> dict[str, Any]:
@@ -354,15 +365,17 @@ class RerunSink:
         time = np.asarray(chunk.time, dtype=np.float64)
         idx = [rr.TimeColumn(sc.TIMELINE_STEP, sequence=step),
                rr.TimeColumn(sc.TIMELINE_TIME, duration=time)]
+        # the float64 data first, and the partial report right after it, so that a run
+        # interrupted inside add() leaves a recording whose data and report agree
         self._send_raw(chunk, idx)
-        self._send_poses(chunk, idx)
-        self._send_plots(chunk, checks, idx)
-        self._send_paths(chunk, step, time)
-        self._send_events(chunk, checks, step, time)
         self._builder.add(step, time, checks)
         self._steps += n
         self._last_step = int(step[-1])
         self._last_time = float(time[-1])
+        self._send_poses(chunk, idx)
+        self._send_plots(chunk, checks, idx)
+        self._send_paths(chunk, step, time)
+        self._send_events(chunk, checks, step, time)
 
     def _send_raw(self, chunk: Any, idx: list[rr.TimeColumn]) -> None:
         n = len(chunk)
@@ -428,73 +441,76 @@ class RerunSink:
     def _send_plots(self, chunk: Any, checks: list[ChunkCheck], idx: list[rr.TimeColumn]
                     ) -> None:
         rec = self.rec
-        info = self.info
-        if self.plot_bodies:
-            pb = np.asarray(self.plot_bodies)
-            q = np.asarray(chunk.xquat, dtype=np.float64)[:, pb]
-            euler, _ = al.euler_from_quat(q, "zyx", intrinsic=True, return_lock=True)
-            for i, b in enumerate(self.plot_bodies):
-                lab = self.body_label[b]
-                rec.send_columns(f"{sc.PLOTS}/attitude/quat/{lab}", indexes=idx,
-                                 columns=rr.Scalars.columns(scalars=q[:, i]), strict=True)
-                rec.send_columns(f"{sc.PLOTS}/attitude/euler_zyx/{lab}", indexes=idx,
-                                 columns=rr.Scalars.columns(scalars=euler[:, i]), strict=True)
-        qvel = np.asarray(chunk.qvel, dtype=np.float64)
-        for b, adr in self.free_bodies + self.ball_bodies:
-            if b not in self.plot_bodies:
-                continue
-            off = 3 if (b, adr) in self.free_bodies else 0
-            rec.send_columns(f"{sc.PLOTS}/rates/omega_body/{self.body_label[b]}", indexes=idx,
-                             columns=rr.Scalars.columns(scalars=qvel[:, adr + off:adr + off + 3]),
-                             strict=True)
-        if self.scalar_joints:
-            dofs = np.asarray([int(info.jnt_dofadr[j]) for j in self.scalar_joints])
-            rec.send_columns(f"{sc.PLOTS}/rates/joints", indexes=idx,
-                             columns=rr.Scalars.columns(scalars=qvel[:, dofs]), strict=True)
-        if info.nu:
-            rec.send_columns(f"{sc.PLOTS}/controls", indexes=idx,
-                             columns=rr.Scalars.columns(scalars=np.asarray(chunk.ctrl)),
-                             strict=True)
-        sd = np.asarray(chunk.sensordata, dtype=np.float64)
-        for s in range(min(len(info.sensor_names), MAX_PLOTTED_SENSORS)):
-            adr, dim = int(info.sensor_adr[s]), int(info.sensor_dim[s])
-            nm = info.sensor_names[s] or f"sensor{s}"
-            rec.send_columns(f"{sc.PLOTS}/sensors/{escape(nm)}", indexes=idx,
-                             columns=rr.Scalars.columns(scalars=sd[:, adr:adr + dim]),
-                             strict=True)
-        for c in checks:
-            self._send_check(c, idx)
+        n = len(chunk)
 
-    def _send_check(self, c: ChunkCheck, idx: list[rr.TimeColumn]) -> None:
-        rec = self.rec
-        e = np.asarray(c.errors, dtype=np.float64)
-        n = e.shape[0]
-        lab = escape(c.name)
-        first = c.name not in self._fail_state
-        if first:
-            unit = f" [{c.unit}]" if c.unit else ""
-            rec.log(f"{sc.PLOTS}/checks/{lab}",
-                    rr.SeriesLines(names=[f"log10 {c.name}{unit}", f"log10 tolerance {c.name}"],
-                                   widths=[1.5, 1.0]), static=True)
-            self._fail_state[c.name] = False
-            self._fail_events[c.name] = 0
-        tol = float(c.tolerance)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            log_e = np.log10(np.maximum(e, 10.0 ** LOG10_FLOOR))
-            log_t = math.log10(tol) if 0.0 < tol < math.inf else math.nan
-        vals = np.column_stack([log_e, np.full(n, log_t)])
-        rec.send_columns(f"{sc.PLOTS}/checks/{lab}", indexes=idx,
-                         columns=rr.Scalars.columns(scalars=vals), strict=True)
-        if any(w in c.name.lower() for w in _CONSERVATION_WORDS):
-            path = f"{sc.PLOTS}/conservation/{lab}"
-            if first:
-                rec.log(path, rr.SeriesLines(names=[c.name, f"tolerance {c.name}"]),
-                        static=True)
-            t_lin = tol if math.isfinite(tol) else math.nan
+        def send(path: str, values: np.ndarray) -> None:
             rec.send_columns(path, indexes=idx,
-                             columns=rr.Scalars.columns(
-                                 scalars=np.column_stack([e, np.full(n, t_lin)])),
+                             columns=rr.Scalars.columns(scalars=values.reshape(n, -1)),
                              strict=True)
+
+        if self.plot_bodies:
+            q = np.asarray(chunk.xquat, dtype=np.float64)[:, np.asarray(self.plot_bodies)]
+            euler, _ = al.euler_from_quat(q, "zyx", intrinsic=True, return_lock=True)
+            send(f"{sc.PLOTS}/attitude/quat", q)
+            send(f"{sc.PLOTS}/attitude/euler_zyx", euler)
+        qvel = np.asarray(chunk.qvel, dtype=np.float64)
+        if self.omega_bodies:
+            cols = np.concatenate([np.arange(a, a + 3) for _, a in self.omega_bodies])
+            send(f"{sc.PLOTS}/rates/omega_body", qvel[:, cols])
+        if self.scalar_joints:
+            send(f"{sc.PLOTS}/rates/joints", qvel[:, self.scalar_dofs])
+        if self.info.nu:
+            send(f"{sc.PLOTS}/controls", np.asarray(chunk.ctrl, dtype=np.float64))
+        if self.sensor_cols.size:
+            send(f"{sc.PLOTS}/sensors",
+                 np.asarray(chunk.sensordata, dtype=np.float64)[:, self.sensor_cols])
+        if checks:
+            self._send_checks(checks, idx, chunk)
+
+    def _send_checks(self, checks: list[ChunkCheck], idx: list[rr.TimeColumn],
+                     chunk: Any) -> None:
+        """log10 errors of every check in one entity; tolerances as lines drawn through
+        each chunk's first and last step; energy/momentum drift linear."""
+        rec = self.rec
+        n = len(chunk)
+        names = [c.name for c in checks]
+        cons = [i for i, c in enumerate(checks)
+                if any(w in c.name.lower() for w in _CONSERVATION_WORDS)]
+        if self._check_names is None:
+            self._check_names = names
+            unit = {c.name: f" [{c.unit}]" if c.unit else "" for c in checks}
+            rec.log(f"{sc.PLOTS}/checks/errors",
+                    rr.SeriesLines(names=[f"log10 {nm}{unit[nm]}" for nm in names]),
+                    static=True)
+            rec.log(f"{sc.PLOTS}/checks/tolerances",
+                    rr.SeriesLines(names=[f"log10 tolerance {nm}" for nm in names],
+                                   widths=[0.5] * len(names)), static=True)
+            if cons:
+                rec.log(f"{sc.PLOTS}/conservation",
+                        rr.SeriesLines(names=[names[i] for i in cons]), static=True)
+        elif names != self._check_names:
+            raise RecordingError(f"the checks changed between chunks: {names} after "
+                                 f"{self._check_names}")
+        errors = np.column_stack([np.asarray(c.errors, dtype=np.float64) for c in checks])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            log_e = np.log10(np.maximum(errors, 10.0 ** LOG10_FLOOR))
+        rec.send_columns(f"{sc.PLOTS}/checks/errors", indexes=idx,
+                         columns=rr.Scalars.columns(scalars=log_e), strict=True)
+        tol = np.asarray([float(c.tolerance) for c in checks])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            log_t = np.where((tol > 0) & np.isfinite(tol), np.log10(tol), np.nan)
+        ends = np.asarray(sorted({0, n - 1}))
+        step = np.asarray(chunk.step, dtype=np.int64)
+        time = np.asarray(chunk.time, dtype=np.float64)
+        rec.send_columns(f"{sc.PLOTS}/checks/tolerances",
+                         indexes=[rr.TimeColumn(sc.TIMELINE_STEP, sequence=step[ends]),
+                                  rr.TimeColumn(sc.TIMELINE_TIME, duration=time[ends])],
+                         columns=rr.Scalars.columns(
+                             scalars=np.broadcast_to(log_t, (ends.size, log_t.size)).copy()),
+                         strict=True)
+        if cons:
+            rec.send_columns(f"{sc.PLOTS}/conservation", indexes=idx,
+                             columns=rr.Scalars.columns(scalars=errors[:, cons]), strict=True)
 
     def _send_paths(self, chunk: Any, step: np.ndarray, time: np.ndarray) -> None:
         if not self.free_bodies:

@@ -1,0 +1,72 @@
+"""Recording overhead: a checked run with vs without the rerun recorder, same run.
+
+For the free body and the quadrotor, 100,000 steps each: time ``pipeline.execute`` without
+sinks (baseline: simulate + check every step) and with a :class:`RerunSink` saving to a
+temporary .rrd (including the final flush and footer), alternating the two and keeping the
+best of ``--repeat`` runs of each. Prints the ratio (target: recording adds at most 25%,
+i.e. ratio <= 1.25) and the file size per 1,000 steps.
+
+Usage: ``python bench/bench_record.py [--steps N] [--repeat R]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import time
+from pathlib import Path
+
+TARGET_RATIO = 1.25
+CASES = (("free_body", "spin_intermediate"), ("quadrotor", "hover"))
+
+
+def _sim(name: str, keyframe: str):
+    from attitude_lab.sim.harness import Simulation
+    from attitude_lab.sim.models import load_model
+
+    model, nm = load_model(name)
+    return Simulation(model, name=nm, keyframe=keyframe)
+
+
+def _run(name: str, keyframe: str, steps: int, path: Path | None) -> float:
+    from attitude_lab.pipeline import execute, run_info
+    from attitude_lab.record.sink import RerunSink
+
+    sim = _sim(name, keyframe)
+    sinks = []
+    t0 = time.perf_counter()
+    if path is not None:
+        sinks.append(RerunSink(sim.info, run_info(sim), save=path))
+    execute(sim, steps, sinks=sinks)   # finish() flushes and closes the file
+    return time.perf_counter() - t0
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=100_000)
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args()
+    ok = True
+    with tempfile.TemporaryDirectory() as tmp:
+        print(f"{'model':<10} {'steps':>8} {'checked':>9} {'recorded':>9} {'ratio':>6} "
+              f"{'file':>9} {'per 1000 steps':>15}")
+        for name, kf in CASES:
+            path = Path(tmp) / f"{name}.rrd"
+            _run(name, kf, 2000, path)          # warm up imports, caches, rerun threads
+            base, rec = [], []
+            for _ in range(args.repeat):
+                base.append(_run(name, kf, args.steps, None))
+                rec.append(_run(name, kf, args.steps, path))
+            b, r = min(base), min(rec)
+            size = os.path.getsize(path)
+            ratio = r / b
+            ok &= ratio <= TARGET_RATIO
+            print(f"{name:<10} {args.steps:>8} {b:>8.3f}s {r:>8.3f}s {ratio:>6.2f} "
+                  f"{size / 1e6:>7.1f}MB {size / args.steps * 1000 / 1e3:>11.1f} kB")
+    print(f"target: ratio <= {TARGET_RATIO} -> {'met' if ok else 'NOT met'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,222 @@
+"""``attitude-lab inspect``, ``replay`` and ``snapshot``: recordings after the run.
+
+- ``inspect FILE.rrd [--json FILE]``: read the recording (no viewer, no display), re-run
+  every check on its float64 MuJoCo data, print the same summary table as the run that made
+  it, and say whether it agrees with the report stored in the file. Exit status as for
+  ``run``: 0 every check passed (and the re-check agrees), 1 a check failed or the re-check
+  disagrees with the stored report, 2 bad input (not a recording, corrupt, truncated, other
+  rerun version).
+- ``replay FILE.rrd [--web]``: open the native viewer on it, or serve the web viewer on
+  127.0.0.1.
+- ``snapshot FILE.rrd -o image.png [--step N]``: a PNG of the recording in its default
+  layout, rendered without a display by rerun's headless viewer (needs software Vulkan:
+  Debian's ``mesa-vulkan-drivers`` and ``libvulkan1``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+from attitude_lab.errors import UsageError
+
+#: CheckResult fields compared between the stored report and the re-check.
+_COMPARED = ("max_error", "rms_error", "tolerance", "passed", "step", "time", "body",
+             "samples", "counted")
+
+
+def register(subparsers: Any) -> None:
+    """Add ``inspect``, ``replay`` and ``snapshot`` to the ``attitude-lab`` parser."""
+    ins = subparsers.add_parser(
+        "inspect", help="re-check a recording (.rrd) at full precision, print its report",
+        description="Read a recording made by `attitude-lab run`, re-run every check on the "
+        "float64 MuJoCo data stored in it, print the summary table and say whether it "
+        "agrees with the report stored in the file. No viewer or display is needed.")
+    ins.add_argument("file", metavar="FILE.rrd", help="recording to inspect")
+    ins.add_argument("--json", default=None, metavar="FILE",
+                     help="write the re-check report as JSON")
+    ins.set_defaults(func=cmd_inspect)
+
+    rep = subparsers.add_parser("replay", help="open a recording in the rerun viewer",
+                                description="Open a recording in the native rerun viewer, "
+                                "or serve it with the web viewer on 127.0.0.1 (--web).")
+    rep.add_argument("file", metavar="FILE.rrd")
+    rep.add_argument("--web", action="store_true",
+                     help="serve the web viewer on 127.0.0.1 instead (Ctrl-C to stop)")
+    rep.add_argument("--port", type=int, default=0, metavar="N",
+                     help="web viewer port with --web (default: a free port)")
+    rep.set_defaults(func=cmd_replay)
+
+    snap = subparsers.add_parser(
+        "snapshot", help="write a PNG of a recording in its default layout (no display)",
+        description="Render a recording in its default layout to a PNG with rerun's "
+        "headless viewer, for lab reports. Needs software Vulkan without a GPU: on "
+        "Debian/Ubuntu `apt-get install mesa-vulkan-drivers libvulkan1`.")
+    snap.add_argument("file", metavar="FILE.rrd")
+    snap.add_argument("-o", "--output", required=True, metavar="IMAGE.png")
+    snap.add_argument("--step", type=int, default=None, metavar="N",
+                      help="time cursor on this step (default: the last recorded step)")
+    snap.set_defaults(func=cmd_snapshot)
+
+
+# ------------------------------------------------------------------------------ inspect
+def recheck(path: str | Path) -> tuple[Any, Any, dict[str, Any], list[str]]:
+    """Re-run the checks on a recording's float64 data.
+
+    Returns
+    -------
+    (report, stored_report, properties, differences)
+        ``report`` is the re-check (its ``info`` is the stored one, plus ``recheck``
+        fields); ``stored_report`` may be None; ``differences`` lists every check field on
+        which they disagree (empty: bit-identical).
+    """
+    from attitude_lab.checks import run_all
+    from attitude_lab.checks.report import ReportBuilder
+    from attitude_lab.record.reader import read_recording
+
+    rec = read_recording(path)
+    stored = rec.report
+    props = rec.properties
+    tolerances = _tolerances(props)
+    builder = ReportBuilder(rec.info.name)
+    context: dict[str, Any] = {}
+    limit = stored.steps if (stored is not None and props.get("status") != "complete") else None
+    steps = 0
+    for chunk in rec.chunks:
+        if limit is not None and int(chunk.step[0]) >= limit:
+            break   # sent while the run was being interrupted, after its report was built
+        checks = run_all(rec.info, chunk, tolerances=tolerances, context=context)
+        builder.add(chunk.step, chunk.time, checks)
+        steps += len(chunk)
+    info = dict(stored.info) if stored is not None else {}
+    report = builder.finish(info)
+    report.steps = builder.steps
+    if stored is not None:
+        for c in stored.checks:
+            if c.name == "divergence":   # the diverged step itself is not recorded
+                report.checks.append(c)
+    report.info["recheck"] = {"file": str(path), "steps": steps,
+                              "status": props.get("status", "")}
+    diffs = compare_reports(stored, report) if stored is not None else []
+    return report, stored, props, diffs
+
+
+def _tolerances(props: dict[str, Any]) -> dict[str, float] | None:
+    try:
+        tol = json.loads(props.get("tolerances") or "null")
+    except ValueError:
+        return None
+    return tol or None
+
+
+def _same(a: Any, b: Any) -> bool:
+    if isinstance(a, float) and isinstance(b, float):
+        return (math.isnan(a) and math.isnan(b)) or a == b
+    if a is None and isinstance(b, float) and math.isnan(b):
+        return True
+    if b is None and isinstance(a, float) and math.isnan(a):
+        return True
+    return a == b
+
+
+def compare_reports(stored: Any, new: Any) -> list[str]:
+    """Differences between two reports' check rows (empty list: they agree exactly)."""
+    diffs = []
+    if stored.steps != new.steps:
+        diffs.append(f"steps: stored {stored.steps}, re-checked {new.steps}")
+    old = {c.name: c for c in stored.checks}
+    cur = {c.name: c for c in new.checks}
+    for name in sorted(set(old) | set(cur)):
+        if name not in cur:
+            diffs.append(f"{name}: in the stored report only")
+            continue
+        if name not in old:
+            diffs.append(f"{name}: in the re-check only")
+            continue
+        for f in _COMPARED:
+            a, b = getattr(old[name], f), getattr(cur[name], f)
+            if not _same(a, b):
+                diffs.append(f"{name}.{f}: stored {a!r}, re-checked {b!r}")
+    return diffs
+
+
+def cmd_inspect(args: argparse.Namespace) -> int:
+    """``attitude-lab inspect FILE.rrd``."""
+    from attitude_lab.cli.summary import print_report
+
+    console = _console()
+    report, stored, props, diffs = recheck(args.file)
+    status = props.get("status", "")
+    console.print(f"{args.file}: recorded with attitude-lab {props.get('project_version', '?')}"
+                  f", MuJoCo {props.get('mujoco_version', '?')}, rerun "
+                  f"{props.get('rerun_version', '?')}; status {status or '?'}"
+                  + (f" ({props['reason']})" if props.get("reason") else ""),
+                  highlight=False)
+    print_report(report, console)
+    agrees = stored is not None and not diffs
+    if stored is None:
+        console.print("[yellow]no report stored in the recording (the run did not finish); "
+                      "nothing to compare with[/yellow]")
+    elif agrees:
+        what = "partial report" if status != "complete" else "report"
+        console.print(f"re-check agrees with the {what} stored in the recording "
+                      f"({len(report.checks)} checks, {report.steps} steps, bit-identical)",
+                      highlight=False)
+    else:
+        console.print(f"[bold red]re-check DISAGREES with the report stored in the "
+                      f"recording[/bold red] ({len(diffs)} differences):")
+        for d in diffs[:20]:
+            console.print(f"  {d}", highlight=False, markup=False)
+    if args.json:
+        payload = report.to_dict()
+        payload["agrees_with_stored_report"] = agrees
+        payload["differences"] = diffs
+        _write_json(args.json, payload)
+    return 0 if (report.passed and (agrees or stored is None)) else 1
+
+
+def _write_json(path: str, payload: Any) -> None:
+    try:
+        p = Path(path)
+        p.parent.mkdir(parents=True, exist_ok=True)
+        p.write_text(json.dumps(payload, indent=2, allow_nan=False) + "\n", encoding="utf-8")
+    except OSError as e:
+        raise UsageError(f"cannot write --json {path}: {e.strerror or e}") from None
+
+
+def _console() -> Any:
+    from rich.console import Console
+
+    return Console(width=None if sys.stdout.isatty() else 132)
+
+
+# ------------------------------------------------------------------------ replay, snapshot
+def cmd_replay(args: argparse.Namespace) -> int:
+    """``attitude-lab replay FILE.rrd [--web]``."""
+    from attitude_lab.record.reader import read_recording
+    from attitude_lab.record.viewer import replay
+
+    read_recording(args.file)   # a clear message for a bad file before starting a viewer
+    status = replay(args.file, web=args.web, web_port=args.port)
+    return 130 if status == 130 else (0 if status == 0 else 1)
+
+
+def cmd_snapshot(args: argparse.Namespace) -> int:
+    """``attitude-lab snapshot FILE.rrd -o image.png [--step N]``."""
+    from attitude_lab.record.reader import read_recording
+    from attitude_lab.record.viewer import snapshot
+
+    rec = read_recording(args.file)
+    recorded = int(rec.properties.get("steps_recorded", 0) or 0)
+    step = args.step
+    if step is None:
+        step = max(recorded - 1, 0)
+    elif recorded and not 0 <= step < recorded:
+        raise UsageError(f"--step {step} is outside the recording (steps 0-{recorded - 1})")
+    out = snapshot(args.file, args.output, step=step)
+    print(f"snapshot of {args.file} at step {step} written to {out}")
+    return 0
