@@ -30,23 +30,24 @@ DEFAULT_VALIDATE_DURATION = 2.0  # s, validate: random states, many models
 PROGRESS_AFTER_S = 2.0           # show a progress bar once a run has taken this long
 
 
-def _positive(what: str):
-    def parse(text: str) -> float:
-        try:
-            x = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{what} must be a number, got {text!r}") from None
-        if not (math.isfinite(x) and x > 0):
-            raise argparse.ArgumentTypeError(f"{what} must be a positive number of seconds, "
-                                             f"got {text}")
-        return x
-    return parse
+def _seconds(text: str | None, what: str) -> float | None:
+    """Parse a positive number of seconds (validated here, not by argparse, so that a bad
+    value gives one line instead of the usage text)."""
+    if text is None:
+        return None
+    try:
+        x = float(text)
+    except ValueError:
+        raise UsageError(f"{what} must be a number of seconds, got {text!r}") from None
+    if not (math.isfinite(x) and x > 0):
+        raise UsageError(f"{what} must be a positive number of seconds, got {text}")
+    return x
 
 
 def _common(p: argparse.ArgumentParser, duration: float) -> None:
-    p.add_argument("--duration", type=_positive("--duration"), default=None, metavar="S",
+    p.add_argument("--duration", default=None, metavar="S",
                    help=f"simulated seconds (default {duration:g})")
-    p.add_argument("--timestep", type=_positive("--timestep"), default=None, metavar="DT",
+    p.add_argument("--timestep", default=None, metavar="DT",
                    help="integration step in seconds (default: the model's)")
     p.add_argument("--integrator", default=None, metavar="NAME",
                    help="euler, implicit, implicitfast or rk4 (default: the model's)")
@@ -184,8 +185,10 @@ def _simulate(args: argparse.Namespace, model_arg: str, *, keyframe: str | None,
     from attitude_lab.sim.models import load_model
     from attitude_lab.sim.policies import RandomPolicy
 
+    duration = _seconds(args.duration, "--duration")
+    timestep = _seconds(args.timestep, "--timestep")
     model, name = load_model(model_arg)
-    sim = Simulation(model, name=name, integrator=args.integrator, timestep=args.timestep,
+    sim = Simulation(model, name=name, integrator=args.integrator, timestep=timestep,
                      keyframe=keyframe, random_state=random, seed=args.seed,
                      policy=RandomPolicy(args.seed) if random else None,
                      chunk_size=max(1, int(args.chunk_size)))
@@ -194,7 +197,6 @@ def _simulate(args: argparse.Namespace, model_arg: str, *, keyframe: str | None,
         scenario_run = scenario.start(sim.info, seed=args.seed, args=args)
         sim.set_policy(scenario_run.policy)
         sinks.append(scenario_run)
-    duration = args.duration
     if duration is None:
         duration = getattr(scenario, "duration", None) or (
             DEFAULT_VALIDATE_DURATION if random else DEFAULT_DURATION)

@@ -1,0 +1,156 @@
+"""End to end: ``python -m attitude_lab run/validate/models`` as a subprocess."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+MODELS = Path(__file__).parent / "models"
+GOOD_MODELS = [str(MODELS / f) for f in ("nested_euler_degrees.xml",
+                                         "extrinsic_radians_ball.xml",
+                                         "intrinsic_zyz_branching.xml",
+                                         "extrinsic_xyz_mixed.xml")]
+
+
+def cli(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "attitude_lab", *args], cwd=ROOT,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def _one_line_error(p: subprocess.CompletedProcess, *needles: str) -> None:
+    assert p.returncode == 2, (p.returncode, p.stdout, p.stderr)
+    assert "Traceback" not in p.stderr
+    err = p.stderr.strip()
+    assert err.count("\n") <= 2, err     # argparse adds a usage line
+    for n in needles:
+        assert n in err, (n, err)
+
+
+def test_run_default_writes_json(tmp_path):
+    out = tmp_path / "report.json"
+    p = cli("run", "--duration", "0.5", "--no-record", "--json", str(out))
+    assert p.returncode == 0, p.stderr
+    assert "all checks passed" in p.stdout and "quat_propagation" in p.stdout
+    r = json.loads(out.read_text())
+    assert r["model"] == "free_body" and r["steps"] == 500 and r["passed"] is True
+    assert r["info"]["keyframe"] == "spin_intermediate" and r["info"]["integrator"] == "euler"
+    names = {c["name"] for c in r["checks"]}
+    assert {"matrix_from_quat", "quat_from_matrix", "fk_body_pos", "quat_propagation",
+            "euler_zyx_roundtrip", "angular_momentum_drift"} <= names
+    for c in r["checks"]:
+        assert {"name", "max_error", "rms_error", "tolerance", "passed", "step", "time",
+                "body"} <= set(c)
+    c = next(c for c in r["checks"] if c["name"] == "matrix_from_quat")
+    assert c["passed"] and 0 <= c["max_error"] < c["tolerance"] and c["body"] == "box"
+    assert r["info"]["steps_per_s"] > 0 and "mujoco" in r["info"]["versions"]
+
+
+def test_run_options(tmp_path):
+    out = tmp_path / "q.json"
+    p = cli("run", "quadrotor", "--keyframe", "hover", "--duration", "0.2", "--timestep",
+            "0.001", "--integrator", "rk4", "--seed", "3", "--no-record", "--json", str(out))
+    assert p.returncode == 0, p.stderr
+    r = json.loads(out.read_text())
+    assert r["steps"] == 200 and r["info"]["integrator"] == "rk4"
+    assert r["info"]["timestep"] == 0.001 and r["info"]["seed"] == 3
+
+
+def test_models_lists_bundled():
+    p = cli("models")
+    assert p.returncode == 0
+    lines = p.stdout.strip().splitlines()
+    assert {ln.split()[0] for ln in lines} >= {"free_body", "quadrotor", "gimbal"}
+    assert all(len(ln.split(maxsplit=1)) == 2 for ln in lines)
+
+
+def test_validate_user_models(tmp_path):
+    out = tmp_path / "v.json"
+    p = cli("validate", *GOOD_MODELS, "--duration", "0.3", "--no-record", "--json", str(out))
+    assert p.returncode == 0, p.stdout + p.stderr
+    r = json.loads(out.read_text())
+    assert r["passed"] is True and len(r["reports"]) == 4
+    assert all(x["info"]["random_state"] for x in r["reports"])
+
+
+@pytest.mark.parametrize("args,needles", [
+    (("run", "tests/models/does_not_exist.xml"), ("not found", "does_not_exist.xml")),
+    (("run", "tests/models/malformed.xml"), ("malformed.xml:4", "bogus")),
+    (("run", "no_such_model"), ("unknown model", "free_body", "quadrotor")),
+    (("run", "free_body", "--keyframe", "nope"), ("unknown keyframe", "spin_major")),
+    (("run", "--integrator", "leapfrog"), ("unknown integrator", "rk4")),
+    (("run", "--duration", "0"), ("--duration", "positive")),
+    (("run", "--duration", "-1"), ("--duration", "positive")),
+    (("run", "--timestep", "0"), ("--timestep", "positive")),
+    (("run", "--timestep", "abc"), ("--timestep", "number")),
+    (("run", "tests/models/static_only.xml"), ("no moving body",)),
+    (("validate", "tests/models/static_only.xml"), ("no moving body",)),
+])
+def test_bad_input_exits_2_with_one_message(args, needles):
+    _one_line_error(cli(*args, "--no-record"), *needles)
+
+
+def test_malformed_xml_names_file_and_line(tmp_path):
+    bad = tmp_path / "broken.xml"
+    bad.write_text("<mujoco>\n  <worldbody>\n    <body>\n  </worldbody>\n</mujoco>\n")
+    _one_line_error(cli("run", str(bad), "--no-record"), "broken.xml:3", "malformed XML")
+
+
+def test_divergence_exits_1_naming_step_and_time(tmp_path):
+    out = tmp_path / "d.json"
+    p = cli("run", "tests/models/diverges.xml", "--keyframe", "stretched", "--no-record",
+            "--json", str(out))
+    assert p.returncode == 1, p.stderr
+    assert "Traceback" not in p.stderr
+    assert "diverged at step 18 (t = 0.9 s)" in p.stderr and "BADQACC" in p.stderr
+    r = json.loads(out.read_text())
+    assert r["passed"] is False and r["steps"] == 18
+    assert r["info"]["diverged"]["step"] == 18
+    assert r["info"]["diverged"]["time"] == pytest.approx(0.9)
+    div = next(c for c in r["checks"] if c["name"] == "divergence")
+    assert div["passed"] is False and div["step"] == 18
+    fk = next(c for c in r["checks"] if c["name"] == "fk_body_pos")
+    assert fk["passed"] and fk["samples"] == 18   # what came before was checked
+
+
+def test_failing_check_exits_1(tmp_path):
+    out = tmp_path / "f.json"
+    code = (
+        "import sys, numpy as np, attitude_lab as al\n"
+        "orig = al.matrix_from_quat\n"
+        "al.matrix_from_quat = lambda q: np.swapaxes(orig(q), -1, -2)\n"
+        "from attitude_lab.cli import main\n"
+        f"sys.exit(main(['run', '--duration', '1', '--no-record', '--json', {str(out)!r}]))\n"
+    )
+    p = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
+                       text=True, timeout=120)
+    assert p.returncode == 1, p.stderr
+    assert "FAILED" in p.stdout and "matrix_from_quat" in p.stdout
+    r = json.loads(out.read_text())
+    c = next(c for c in r["checks"] if c["name"] == "matrix_from_quat")
+    assert c["passed"] is False and c["step"] > 0 and c["body"] == "box"
+
+
+@pytest.mark.parametrize("sig,code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_interrupt_exit_codes(sig, code):
+    proc = subprocess.Popen([sys.executable, "-m", "attitude_lab", "run", "--duration",
+                             "100000", "--no-record"], cwd=ROOT, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    try:
+        time.sleep(3.0)   # imports done, simulating
+        assert proc.poll() is None, proc.communicate()
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == code, err
+    assert "interrupted" in err and "Traceback" not in err
