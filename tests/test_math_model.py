@@ -81,7 +81,9 @@ class Orientation:
             z = v / np.linalg.norm(v)
             axis = np.cross([0.0, 0.0, 1.0], z)
             s = np.linalg.norm(axis)
-            if s < 1e-14:  # parallel or antiparallel: MuJoCo turns about x
+            # (anti)parallel: MuJoCo's compiler snaps to ±z and turns about x; measured on
+            # MuJoCo 4.0.1: |z × v̂| = 1e-7 snaps, 1e-6 does not
+            if s < 3e-7:
                 return al.quat_from_axis_angle([1.0, 0.0, 0.0], 0.0 if z[2] > 0 else np.pi)
             return al.quat_from_axis_angle(axis, np.arctan2(s, z[2]))
         raise AssertionError(self.kind)
@@ -378,6 +380,42 @@ def test_kinematics_transform_chain_and_sites(eulerseq: str) -> None:
     # and back: the inverse transform takes world site positions to body coordinates
     back = al.transform_points(al.transform_inverse(T), mj["site_xpos"][:, sids])
     assert np.max(np.abs(back - site_pos)) < TOL
+
+
+EDGE_ORIENTATIONS = [
+    ("zaxis", [0.0, 0.0, -1.0]),  # antiparallel: MuJoCo turns 180° about x
+    ("zaxis", [0.0, 0.0, 3.0]),
+    ("zaxis", [1e-9, 0.0, -1.0]),  # almost antiparallel: snapped to −z by MuJoCo
+    ("zaxis", [1e-5, 0.0, -1.0]),  # close to antiparallel, not snapped: 180° − 1e-5 about y
+    ("zaxis", [1.0, 0.0, 0.0]),
+    ("xyaxes", [-1.0, 0.0, 0.0, 0.0, -1.0, 0.0]),  # 180° about z: trace −1
+    ("xyaxes", [1.0, 0.0, 0.0, 0.0, -1.0, 0.0]),  # 180° about x
+    ("xyaxes", [0.0, -1.0, 0.0, -1.0, 0.0, 0.0]),  # 180° about (1, −1, 0)/√2
+    ("xyaxes", [1.0, 1e-12, 0.0, 0.0, 1.0, 0.0]),  # almost the identity
+    ("quat", [0.0, 0.0, 0.0, 1.0]),
+    ("quat", [-2.0, 0.0, 0.0, 0.0]),  # MuJoCo keeps the sign: (−1, 0, 0, 0)
+    ("axisangle", [1.0, 0.0, 0.0, 180.0]),
+    ("axisangle", [0.0, 0.0, 2.0, 400.0]),  # more than a turn: w < 0, kept
+    ("axisangle", [0.0, 1.0, 0.0, 0.0]),
+    ("euler", [0.0, 180.0, 0.0]),
+    ("euler", [90.0, 90.0, 0.0]),  # gimbal lock of xyz
+    ("euler", [-180.0, -90.0, 180.0]),
+]
+
+
+@pytest.mark.parametrize(("kind", "values"), EDGE_ORIENTATIONS,
+                         ids=[f"{k}={v}" for k, v in EDGE_ORIENTATIONS])
+def test_edge_case_orientations(kind: str, values: list[float]) -> None:
+    """180° rotations, antiparallel zaxis, more than a turn, gimbal lock — in degrees."""
+    orientation = Orientation(kind, np.array(values), degree=True, eulerseq="xyz")
+    xml = (f'<mujoco><compiler angle="degree"/><worldbody><body name="b"'
+           f'{orientation.attribute()}><geom size="0.1"/></body></worldbody></mujoco>')
+    got = mujoco.MjModel.from_xml_string(xml).body("b").quat
+    expected = orientation.expected_quat()
+    if orientation.sign_is_definite:
+        assert np.max(np.abs(expected - got)) < TOL, (expected, got)
+    else:
+        assert max_err_up_to_sign(expected, got) < TOL, (expected, got)
 
 
 def test_site_offset_is_q_r_qconj_not_eq19_as_printed() -> None:
