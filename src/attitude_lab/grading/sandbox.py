@@ -95,6 +95,81 @@ def _python_world_readable() -> bool:
     return all(_world_readable(p) for p in paths)
 
 
+_SUBREAPER = False
+
+
+def _become_subreaper() -> None:
+    """Make this process the reaper of orphaned descendants (Linux ``PR_SET_CHILD_SUBREAPER``).
+
+    A student process that double-forks (even with ``setsid``, leaving the worker's process
+    group) is then re-parented to the grader instead of init, and :func:`_kill_orphans`
+    finds and kills it when the worker is closed.
+    """
+    global _SUBREAPER
+    if _SUBREAPER or not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        _SUBREAPER = libc.prctl(36, 1, 0, 0, 0) == 0  # PR_SET_CHILD_SUBREAPER
+    except (OSError, AttributeError):  # pragma: no cover
+        _SUBREAPER = False
+
+
+def _proc_children_since(start_ticks: int) -> list[int]:
+    """PIDs whose parent is this process and which started at or after ``start_ticks``."""
+    me = os.getpid()
+    out = []
+    try:
+        entries = os.listdir("/proc")
+    except OSError:  # pragma: no cover
+        return out
+    for e in entries:
+        if not e.isdigit():
+            continue
+        try:
+            with open(f"/proc/{e}/stat", "rb") as f:
+                stat = f.read().decode(errors="replace")
+        except OSError:
+            continue
+        fields = stat[stat.rfind(")") + 2:].split()
+        try:
+            ppid, started = int(fields[1]), int(fields[19])
+        except (IndexError, ValueError):
+            continue
+        if ppid == me and started >= start_ticks:
+            out.append(int(e))
+    return out
+
+
+def _start_ticks(pid: int) -> int:
+    try:
+        with open(f"/proc/{pid}/stat", "rb") as f:
+            stat = f.read().decode(errors="replace")
+        return int(stat[stat.rfind(")") + 2:].split()[19])
+    except (OSError, IndexError, ValueError):
+        return -1
+
+
+def _kill_orphans(start_ticks: int, keep: set[int]) -> int:
+    """Kill and reap re-parented descendants of a closed worker; return how many."""
+    if start_ticks < 0 or not _SUBREAPER:
+        return 0
+    n = 0
+    for _ in range(3):  # a dying orphan may leave orphans of its own
+        pids = [p for p in _proc_children_since(start_ticks) if p not in keep]
+        if not pids:
+            break
+        for pid in pids:
+            with contextlib.suppress(ProcessLookupError, PermissionError):
+                os.kill(pid, signal.SIGKILL)
+            with contextlib.suppress(ChildProcessError, OSError):
+                os.waitpid(pid, 0)
+            n += 1
+    return n
+
+
 class Failure(Exception):
     """A request produced no reply: timeout, crash, closed pipe or malformed frame."""
 
@@ -290,6 +365,8 @@ class Sandbox:
         self.restarts = 0
         self.stream_stdout = ""
         self.stream_stderr = ""
+        self.orphans_killed = 0
+        self._worker_ticks = -1
 
     # ---- lifecycle ----------------------------------------------------------------------
     def __enter__(self) -> Sandbox:
@@ -309,6 +386,7 @@ class Sandbox:
                 "budget", "the grading time budget for this submission is used up"))
             self.import_info = info
             return info
+        _become_subreaper()
         self._dir = tempfile.mkdtemp(prefix="attitude-lab-sandbox-")
         os.chmod(self._dir, 0o777)
         target = Path(self._dir) / "submission.py"
@@ -332,6 +410,7 @@ class Sandbox:
             os.close(req_r)
             os.close(resp_w)
         self._req_w, self._resp_r = req_w, resp_r
+        self._worker_ticks = _start_ticks(self._proc.pid)
         self._drains = [_Drain(self._proc.stdout, STREAM_LIMIT),
                         _Drain(self._proc.stderr, STREAM_LIMIT)]
         for d in self._drains:
@@ -375,6 +454,7 @@ class Sandbox:
                 proc.kill()
             with contextlib.suppress(subprocess.TimeoutExpired):
                 proc.wait(timeout=5)
+            self.orphans_killed += _kill_orphans(self._worker_ticks, keep={proc.pid})
             for d in self._drains:
                 d.join(timeout=2)
             if self._drains:

@@ -29,26 +29,19 @@ def models_root() -> Path:
 
 
 def load_bundled(name: str) -> tuple[mujoco.MjModel, mujoco.MjData]:
-    """Compile bundled model ``name`` (``models/<name>/<name>.xml``)."""
+    """Compile bundled model ``name`` (``models/<name>/<name>.xml``) with the harness's
+    loader (:func:`attitude_lab.sim.models.load_model`); a fresh model on every call."""
     try:
-        from attitude_lab.sim.harness import load_model  # type: ignore[attr-defined]
-    except ImportError:
+        from attitude_lab.sim.models import load_model
+    except ImportError:  # pragma: no cover - harness layer not installed
         load_model = None
-    path = models_root() / name / f"{name}.xml"
     if load_model is not None:
-        try:
-            loaded = load_model(name)
-            model = getattr(loaded, "model", loaded)
-            if isinstance(model, mujoco.MjModel):
-                return model, mujoco.MjData(model)
-        except Exception:  # noqa: BLE001 - fall back to reading the file ourselves
-            pass
+        model, _name = load_model(name)
+        return model, mujoco.MjData(model)
+    path = models_root() / name / f"{name}.xml"  # pragma: no cover
     if not path.is_file():
         raise ModelError(f"bundled model {name!r} not found at {path}")
-    try:
-        model = mujoco.MjModel.from_xml_path(str(path))
-    except ValueError as e:
-        raise ModelError(f"cannot load {path}: {e}") from None
+    model = mujoco.MjModel.from_xml_path(str(path))
     return model, mujoco.MjData(model)
 
 

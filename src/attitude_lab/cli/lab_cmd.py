@@ -1,0 +1,160 @@
+"""``attitude-lab lab list``, ``attitude-lab lab start NN [DIR]`` and
+``attitude-lab grade NN FILE.py [...]``.
+
+``grade`` prints per-check results and the score of every file; ``--results`` writes
+Gradescope's ``results.json`` (one file only), ``--csv`` one row per file, ``--record`` a
+rerun recording of the student's orientation beside MuJoCo's body (one file only). Student
+code runs in sandboxed worker processes (:mod:`attitude_lab.grading.sandbox`); the grade is
+computed here. Exit status: 0 every file got full marks, 1 some did not, 2 bad usage.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+from pathlib import Path
+from typing import Any
+
+
+def register(subparsers: Any) -> None:
+    """Add ``lab`` (with ``list`` and ``start``) and ``grade``."""
+    lab = subparsers.add_parser("lab", help="list the lab assignments or start one",
+                                description="Lab assignments built on the handout.")
+    sub = lab.add_subparsers(dest="lab_command", metavar="ACTION")
+    ls = sub.add_parser("list", help="list the labs")
+    ls.set_defaults(func=cmd_list)
+    st = sub.add_parser("start", help="copy a lab's starter and README into a folder",
+                        description="Copy the lab's starter.py and README.md into DIR "
+                        "(default ./lab-NN_topic). Existing files are never overwritten.")
+    st.add_argument("lab", metavar="NN", help="lab number, e.g. 01")
+    st.add_argument("dir", nargs="?", default=None, metavar="DIR", help="working folder")
+    st.set_defaults(func=cmd_start)
+    lab.set_defaults(func=lambda args: (lab.print_help(), 2)[1])
+
+    gr = subparsers.add_parser(
+        "grade", help="grade lab submissions (student code runs sandboxed)",
+        description="Run each submission's functions in a separate, resource-limited "
+        "process on inputs drawn from MuJoCo simulations and random edge cases (seeded "
+        "per run), and score the answers.")
+    gr.add_argument("lab", metavar="NN", help="lab number, e.g. 05")
+    gr.add_argument("files", nargs="+", metavar="FILE.py", help="submission file(s)")
+    gr.add_argument("--results", metavar="results.json",
+                    help="write Gradescope's results.json (one submission)")
+    gr.add_argument("--csv", metavar="grades.csv", help="write one row per submission")
+    gr.add_argument("--record", metavar="FILE.rrd",
+                    help="write a rerun recording: your orientation as a ghost beside "
+                    "MuJoCo's body (one submission)")
+    gr.add_argument("--seed", type=int, default=None,
+                    help="random seed of the inputs (default: fresh each run, recorded)")
+    gr.add_argument("--timeout", type=float, default=10.0, metavar="S",
+                    help="wall-clock seconds per check (default 10)")
+    gr.add_argument("--total-timeout", type=float, default=300.0, metavar="S",
+                    help="wall-clock budget per submission (default 300)")
+    gr.add_argument("--memory", type=int, default=2048, metavar="MB",
+                    help="address-space limit of the student's process, MiB (default 2048)")
+    gr.add_argument("-q", "--quiet", action="store_true",
+                    help="one line per check, no feedback text")
+    gr.set_defaults(func=cmd_grade)
+
+
+def cmd_list(args: argparse.Namespace) -> int:
+    from attitude_lab.grading.labs import list_labs
+
+    labs = list_labs()
+    for lab in labs:
+        print(f"{lab.id}  {lab.title():70}  labs/{lab.path.name}")
+    if not labs:
+        print("no labs found")
+    return 0
+
+
+def cmd_start(args: argparse.Namespace) -> int:
+    from attitude_lab.errors import UsageError
+    from attitude_lab.grading.labs import find_lab
+
+    lab = find_lab(args.lab)
+    dest = Path(args.dir) if args.dir else Path(f"lab-{lab.path.name}")
+    if dest.exists() and not dest.is_dir():
+        raise UsageError(f"{dest} exists and is not a folder")
+    try:
+        dest.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise UsageError(f"cannot create {dest}: {e.strerror or e}") from None
+    for src in (lab.starter, lab.readme):
+        target = dest / src.name
+        if target.exists():
+            print(f"kept your {target} (not overwritten)")
+            continue
+        try:
+            shutil.copyfile(src, target)
+        except OSError as e:
+            raise UsageError(f"cannot write {target}: {e.strerror or e}") from None
+        print(f"wrote {target}")
+    print(f"Next: edit {dest / 'starter.py'}, then run "
+          f"`attitude-lab grade {lab.id} {dest / 'starter.py'}`")
+    return 0
+
+
+def cmd_grade(args: argparse.Namespace) -> int:
+    from attitude_lab.errors import UsageError
+    from attitude_lab.grading import grader
+    from attitude_lab.grading.labs import find_lab
+    from attitude_lab.grading.sandbox import Limits
+
+    if len(args.files) > 1 and args.results:
+        raise UsageError("--results writes one Gradescope results.json: give one file "
+                         "(use --csv for many)")
+    if len(args.files) > 1 and args.record:
+        raise UsageError("--record shows one submission: give one file")
+    if args.timeout <= 0 or args.total_timeout <= 0 or args.memory <= 0:
+        raise UsageError("--timeout, --total-timeout and --memory must be positive")
+    files = [Path(f) for f in args.files]
+    for f in files:
+        if not f.is_file():
+            raise UsageError(f"no such submission file: {f}")
+        if f.suffix != ".py":
+            raise UsageError(f"submission {f} is not a .py file")
+    if args.record and not args.record.endswith(".rrd"):
+        raise UsageError(f"--record needs a .rrd file name, got {args.record}")
+    lab = find_lab(args.lab)
+    run = grader.prepare(lab, seed=args.seed)
+    limits = Limits(call_timeout=args.timeout, total_timeout=args.total_timeout,
+                    memory_mb=args.memory, import_timeout=max(20.0, args.timeout))
+    results = []
+    for f in files:
+        res = grader.grade(run, f, limits)
+        results.append(res)
+        print(grader.format_text(run, res, verbose=not args.quiet))
+        sys.stdout.flush()
+    if len(results) > 1:
+        full = sum(r.score == r.max_score for r in results)
+        print(f"{len(results)} submissions graded, {full} with full marks (seed {run.seed})")
+    if args.results:
+        grader.write_results(args.results, run, results[0])
+        print(f"wrote {args.results}")
+    if args.csv:
+        grader.write_csv(args.csv, run, results)
+        print(f"wrote {args.csv}")
+    if args.record:
+        print(_record(args.record, run, results[0]))
+    return 0 if all(r.score == r.max_score for r in results) else 1
+
+
+def _record(path: str, run: Any, res: Any) -> str:
+    from attitude_lab.errors import UsageError
+    from attitude_lab.record.ghost import write_ghost
+
+    for check, outcome in zip(run.checks, res.outcomes, strict=True):
+        if check.ghost is None:
+            continue
+        g = check.ghost
+        outs = outcome.outputs or [None] * len(check.cases)
+        q_student = g.to_quat(outs)
+        return write_ghost(path, body=g.body, time=g.time, q_reference=g.q_world_body,
+                           p_reference=g.p_world_body, q_student=q_student,
+                           half_size=g.half_size,
+                           title=f"Lab {run.lab.id}, check '{check.name}': "
+                           f"{outcome.status} ({outcome.score:g}/{outcome.max_score:g}). "
+                           "Gold: MuJoCo. Blue: your orientation.")
+    raise UsageError(f"lab {run.lab.id} has no orientation check to record")

@@ -1,0 +1,4 @@
+"""Hostile: not even Python."""
+
+def quat_multiply(p, q)
+    return p
