@@ -21,6 +21,13 @@ Passing ``accel_world`` (the vehicle's acceleration from a velocity source: GPS,
 capture, here the simulation's velocity) makes the expected specific force ``a − g`` and
 removes that error (velocity-aided attitude estimation).
 
+Timing: ``update(gyro_k, accel, dt)`` takes the gyro of step ``k`` (it propagates the
+estimate from step ``k−1`` to ``k``) and the accelerometer sample that belongs to step ``k−1``
+— what the harness provides, since the acceleration-stage sensor is one step old when the
+policy runs (:mod:`attitude_lab.flight.imu`). Both filters compare that sample with the
+estimate of step ``k−1``, so noise-free data give an exact estimate, not an ``O(ω dt)``
+disagreement. ``accel_world`` is likewise the acceleration during step ``k−1``.
+
 Written against :mod:`attitude_lab.flight.quatops`, so the same code runs on the project's
 vectorized quaternion functions (``ops=PROJECT``) or on plain floats (``ops=FLOAT``, the
 default in the flight loop); the tests require both to agree.
@@ -136,7 +143,9 @@ class ComplementaryFilter(_Base):
         d = self._accel_direction(accel_body, expected)
         self.accel_used = d is not None
         if d is not None:
-            u = ops.rotate(q, d)
+            # the accelerometer sample belongs to the previous estimate (see module doc);
+            # the world-frame correction commutes with the body-frame prediction
+            u = ops.rotate(self.q, d)
             ux, uy, uz = float(u[0]), float(u[1]), float(u[2])
             # shortest rotation taking the measured direction u onto the expected r
             cx = uy * r[2] - uz * r[1]
@@ -167,18 +176,26 @@ class MahonyFilter(_Base):
         Proportional gain, rad/s per unit error.
     ki : float
         Integral (bias) gain, rad/s² per unit error.
+    bias_gate : float
+        The bias is integrated only while ``|e| < bias_gate`` (``sin`` of the tilt error;
+        default 3°). A large initial error otherwise winds the integral up, and the part of
+        the bias along "up" — observable only through the vehicle's tilt — then rings for
+        tens of seconds (PX4's estimators gate their bias learning similarly).
     gravity, gate, ops : see :class:`ComplementaryFilter`.
     """
 
     name = "mahony"
 
-    def __init__(self, q0: Any = (1.0, 0.0, 0.0, 0.0), *, kp: float = 1.0, ki: float = 0.3,
-                 gravity: float = 9.81, gate: float = 0.05,
-                 ops: FloatOps | ProjectOps = FLOAT) -> None:
+    def __init__(self, q0: Any = (1.0, 0.0, 0.0, 0.0), *, kp: float = 1.0, ki: float = 0.1,
+                 bias_gate: float = math.sin(math.radians(3.0)), gravity: float = 9.81,
+                 gate: float = 0.05, ops: FloatOps | ProjectOps = FLOAT) -> None:
         if not (kp >= 0 and ki >= 0):
             raise ValueError(f"kp and ki must be >= 0, got kp={kp}, ki={ki}")
+        if not (bias_gate > 0):
+            raise ValueError(f"bias_gate must be > 0, got {bias_gate}")
         self.kp = float(kp)
         self.ki = float(ki)
+        self.bias_gate = float(bias_gate)
         super().__init__(q0, gravity=gravity, gate=gate, ops=ops)
 
     def update(self, gyro_body: Any, accel_body: Any, dt: float,
@@ -201,8 +218,9 @@ class MahonyFilter(_Base):
             ex = d[1] * vz - d[2] * vy
             ey = d[2] * vx - d[0] * vz
             ez = d[0] * vy - d[1] * vx
-            ki = self.ki * dt
-            self.bias = (bx - ki * ex, by - ki * ey, bz - ki * ez)
+            if ex * ex + ey * ey + ez * ez < self.bias_gate ** 2:
+                ki = self.ki * dt
+                self.bias = (bx - ki * ex, by - ki * ey, bz - ki * ez)
             kp = self.kp
             wx += kp * ex
             wy += kp * ey

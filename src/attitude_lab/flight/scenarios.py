@@ -313,7 +313,7 @@ class FlightPolicy:
 SERIES_COLUMNS = {
     "estimate/q_world_body": 4,       # the estimator's q_world_body (w, x, y, z)
     "estimate/error_deg": 1,          # angle between estimate and MuJoCo's attitude
-    "estimate/tilt_error_deg": 1,     # angle between estimated and true body z axes
+    "estimate/tilt_error_deg": 1,     # angle between estimated and true up, body frame
     "estimate/gyro_bias_body": 3,     # estimated gyro bias, rad/s (Mahony; 0 otherwise)
     "imu/gyro_body": 3,               # corrupted gyro, rad/s, body frame
     "imu/accel_body": 3,              # corrupted accelerometer, m/s², body frame
@@ -581,8 +581,9 @@ class ScenarioRun:
         dz = qw * qez - qx * qey + qy * qex - qz * qew
         s["estimate/error_deg"][k, 0] = math.degrees(
             2.0 * math.atan2(math.sqrt(dx * dx + dy * dy + dz * dz), abs(dw)))
-        tz = (2.0 * (qx * qz + qw * qy), 2.0 * (qy * qz - qw * qx), 1.0 - 2.0 * (qx * qx + qy * qy))
-        ez = (2.0 * (qex * qez + qew * qey), 2.0 * (qey * qez - qew * qex),
+        # tilt: "up" seen in the body, R^T e_z (blind to heading, which gravity cannot see)
+        tz = (2.0 * (qx * qz - qw * qy), 2.0 * (qy * qz + qw * qx), 1.0 - 2.0 * (qx * qx + qy * qy))
+        ez = (2.0 * (qex * qez - qew * qey), 2.0 * (qey * qez + qew * qex),
               1.0 - 2.0 * (qex * qex + qey * qey))
         cz = tz[0] * ez[0] + tz[1] * ez[1] + tz[2] * ez[2]
         sz = math.sqrt((tz[1] * ez[2] - tz[2] * ez[1]) ** 2 + (tz[2] * ez[0] - tz[0] * ez[2]) ** 2
