@@ -118,7 +118,7 @@ def run_ops(n: int, repeat: int, seed: int = 0) -> list[Row]:
     return rows
 
 
-def measure_import(repeat: int = 5) -> dict[str, Any]:
+def measure_import(repeat: int = 10) -> dict[str, Any]:
     """Import time of attitude_lab (and of numpy alone) in fresh interpreters, best of N."""
     code = ("import time, sys; t = time.perf_counter(); import {mod}; "
             "dt = time.perf_counter() - t; import json; "
