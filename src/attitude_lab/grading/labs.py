@@ -48,7 +48,7 @@ class LabInfo:
         try:
             for line in self.readme.read_text(encoding="utf-8").splitlines():
                 if line.startswith("#"):
-                    return line.lstrip("#").strip()
+                    return re.sub(r"^Lab\s+\d+\s*[—–-]\s*", "", line.lstrip("#").strip())
         except OSError:
             pass
         return self.slug.replace("_", " ")
