@@ -90,8 +90,12 @@ def rng(seed: int = 0) -> np.random.Generator:
 
 
 def fly(scenario: str, *, duration: float | None = None, seed: int = 0, xml: str | None = None,
-        **opts):
-    """Fly ``scenario`` with the harness; returns (run, metrics). ``opts`` are CLI options."""
+        key_qpos=None, key_qvel=None, tweak=None, **opts):
+    """Fly ``scenario`` with the harness; returns (run, metrics). ``opts`` are CLI options.
+
+    ``key_qpos``/``key_qvel`` replace the bundled model's ``hover`` keyframe (a disturbed
+    start); ``tweak(run)`` may modify the run before it flies (inject a mistake).
+    """
     import argparse
 
     from attitude_lab.flight.scenarios import add_arguments, get_scenario
@@ -104,13 +108,28 @@ def fly(scenario: str, *, duration: float | None = None, seed: int = 0, xml: str
     for k, v in opts.items():
         setattr(args, k, v)
     spec = get_scenario(scenario)
-    if xml is None:
+    if key_qpos is not None or key_qvel is not None:
+        import re
+
+        text = BUNDLED.read_text()
+        attrs = ""
+        if key_qpos is not None:
+            attrs += ' qpos="' + " ".join(repr(float(x)) for x in key_qpos) + '"'
+        if key_qvel is not None:
+            attrs += ' qvel="' + " ".join(repr(float(x)) for x in key_qvel) + '"'
+        text, n = re.subn(r'<key name="hover" qpos="[^"]*"', '<key name="hover"' + attrs,
+                          text)
+        assert n == 1
+        model, name = models.load_model_string(text, "quadrotor")
+    elif xml is None:
         model, name = models.load_model("quadrotor")
     else:
         model, name = models.load_model_string(xml, "quadrotor_test")
     dur = spec.duration if duration is None else duration
     sim0 = Simulation(model, name=name, keyframe=spec.keyframe)
     run = spec.start(sim0.info, seed=seed, args=args, duration=dur)
+    if tweak is not None:
+        tweak(run)
     sim = Simulation(model, name=name, keyframe=spec.keyframe, policy=run.policy)
     n = round(dur / sim.info.timestep)
     for chunk in sim.run(n):

@@ -1,0 +1,104 @@
+"""The scenario hook: registry, options, series, metrics from chunks, CLI integration."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+import pytest
+from test_flight_common import fly
+
+import attitude_lab as al
+from attitude_lab.errors import UsageError
+from attitude_lab.flight.scenarios import (
+    DEFAULT_SCENARIO,
+    SCENARIOS,
+    SERIES_COLUMNS,
+    add_arguments,
+    get_scenario,
+    scenario_help,
+)
+
+
+def test_registry_and_unknown_names():
+    assert set(SCENARIOS) == {"hover", "attitude-step", "yaw-spin", "figure-eight", "flip"}
+    assert DEFAULT_SCENARIO in SCENARIOS
+    for s in SCENARIOS.values():
+        assert s.model == "quadrotor" and s.keyframe == "hover" and s.duration > 0
+        assert s.name in scenario_help()
+    with pytest.raises(UsageError, match="hover, attitude-step, yaw-spin, figure-eight, flip"):
+        get_scenario("loop-the-loop")
+
+
+def test_options_and_their_validation():
+    p = argparse.ArgumentParser()
+    add_arguments(p)
+    a = p.parse_args([])
+    assert a.scenario is None and a.controller == "quaternion" and a.estimator == "mahony"
+    assert a.fly_on_estimate is False and a.gyro_noise == 0.005
+    a = p.parse_args(["--scenario", "flip", "--controller", "euler", "--fly-on-estimate",
+                      "--gyro-bias", "0.01", "0", "0"])
+    assert a.gyro_bias == [0.01, 0.0, 0.0]
+    with pytest.raises(SystemExit):
+        p.parse_args(["--scenario", "nope"])
+    with pytest.raises(UsageError, match="--gyro-noise"):
+        fly("hover", duration=0.1, gyro_noise=-1.0)
+    with pytest.raises(UsageError, match="--gyro-bias"):
+        fly("hover", duration=0.1, gyro_bias=[0.1, 0.2])
+
+
+def test_series_are_filled_and_consistent_with_the_truth():
+    run, _m = fly("flip", duration=4.0)
+    n = run.n_steps
+    for name, k in SERIES_COLUMNS.items():
+        a = run.series[name]
+        assert a.shape[1] == k and a.shape[0] >= n
+        assert np.isfinite(a[:n]).all() or name == "setpoint/p_world", name
+    # per-step errors (plain floats in the loop) equal the vectorized project math
+    q_true = al.quat_normalize(run._truth["q"][:n])
+    est = run.series["estimate/q_world_body"][:n]
+    np.testing.assert_allclose(run.series["estimate/error_deg"][:n, 0],
+                               np.degrees(al.quat_angle_between(est, q_true)), atol=1e-6)
+    up_t = al.quat_rotate_inverse(q_true, [0.0, 0.0, 1.0])
+    up_e = al.quat_rotate_inverse(al.quat_normalize(est), [0.0, 0.0, 1.0])
+    tilt = np.degrees(np.arccos(np.clip(np.sum(up_t * up_e, 1), -1, 1)))
+    np.testing.assert_allclose(run.series["estimate/tilt_error_deg"][:n, 0], tilt, atol=1e-5)
+    modes = set(np.unique(run.series["control/mode"][:n, 0]))
+    assert modes == {0.0, 2.0}
+
+
+def test_reset_replays_the_same_flight_and_series_grow_past_the_duration():
+    def strip(m):
+        return {k: v for k, v in m.items() if k != "controller_us_per_step"}
+
+    run, a = fly("hover", duration=11.0, gyro_noise=0.01)
+    assert run.series["estimate/q_world_body"].shape[0] >= 5501
+    assert a["steps_flown"] == 5500
+    _, b = fly("hover", duration=11.0, gyro_noise=0.01)
+    assert strip(a) == strip(b)
+    _, c = fly("hover", duration=11.0, gyro_noise=0.01, seed=1)
+    assert c["estimator_error_max_deg"] != a["estimator_error_max_deg"]
+
+
+def test_abort_keeps_what_flew():
+    run, _m = fly("hover", duration=0.5)
+    run.abort("interrupted after 250 steps")
+    out = run.finish(None)
+    assert out["aborted"] == "interrupted after 250 steps" and out["steps_flown"] == 250
+
+
+def test_cli_run_writes_the_metrics(tmp_path):
+    from attitude_lab.cli import main
+
+    path = tmp_path / "r.json"
+    rc = main(["run", "quadrotor", "--scenario", "hover", "--duration", "1", "--no-record",
+               "--json", str(path)])
+    assert rc == 0
+    d = json.loads(path.read_text())
+    met = d["info"]["metrics"]
+    assert met["scenario"] == "hover" and met["hover_position_error_max_m"] < 0.01
+    assert met["steps_flown"] == 500
+    rc = main(["run", "quadrotor", "--scenario", "hover", "--duration", "0.1", "--no-record",
+               "--gyro-noise", "-1"])
+    assert rc == 2
