@@ -1,0 +1,539 @@
+"""Recording: record -> read back -> re-check, file contents, bad files, interruption.
+
+No viewer and no display: recordings are saved to files and read with rerun's chunk reader.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+import rerun as rr
+from rerun.chunk import RrdReader
+
+from attitude_lab.checks.report import ChunkCheck, Report, ReportBuilder
+from attitude_lab.cli import main
+from attitude_lab.cli.record_cmd import compare_reports, recheck
+from attitude_lab.errors import RecordingError
+from attitude_lab.pipeline import execute, run_info
+from attitude_lab.record import schema as sc
+from attitude_lab.record.reader import read_recording
+from attitude_lab.record.sink import RerunSink, body_entity_paths
+from attitude_lab.sim.capture import Chunk
+from attitude_lab.sim.harness import Simulation, copy_chunk
+from attitude_lab.sim.models import load_model, load_model_string
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# ball, hinge and slide joints, a rotated site, a weld child, a mesh and every primitive
+CHAIN_XML = """
+<mujoco model="chain">
+  <option gravity="0 0 -9.81" timestep="0.002"/>
+  <asset>
+    <mesh name="tet" vertex="0 0 0  0.1 0 0  0 0.1 0  0 0 0.1"/>
+  </asset>
+  <worldbody>
+    <geom name="floor" type="plane" size="2 2 0.1"/>
+    <body name="base" pos="0 0 1" euler="10 20 30">
+      <joint name="ball" type="ball"/>
+      <geom name="cap" type="capsule" size="0.03 0.1" pos="0 0 -0.1"/>
+      <site name="tip" pos="0.1 0 -0.2" euler="0 45 0"/>
+      <body name="arm" pos="0 0 -0.2" quat="0.9 0.1 0.3 0.2">
+        <joint name="hinge" type="hinge" axis="0 1 0"/>
+        <geom name="cyl" type="cylinder" size="0.02 0.1" pos="0 0 -0.1"/>
+        <geom name="ell" type="ellipsoid" size="0.03 0.02 0.01"/>
+        <body name="slider" pos="0 0 -0.2">
+          <joint name="slide" type="slide" axis="1 0 0"/>
+          <geom name="sph" type="sphere" size="0.03"/>
+          <body name="welded" pos="0.05 0 0" euler="0 0 90">
+            <geom name="tetra" type="mesh" mesh="tet"/>
+            <geom name="cube" type="box" size="0.01 0.02 0.03"/>
+          </body>
+        </body>
+      </body>
+    </body>
+    <body name="free" pos="1 0 1">
+      <freejoint/>
+      <geom type="box" size="0.1 0.05 0.02"/>
+    </body>
+  </worldbody>
+  <actuator><motor joint="hinge" name="hinge_motor"/></actuator>
+  <sensor><gyro site="tip" name="tip_gyro"/><jointpos joint="hinge" name="hinge_pos"/></sensor>
+</mujoco>
+"""
+
+
+class Keep:
+    """A sink that keeps copies of every chunk and check list (to compare with the file)."""
+
+    def __init__(self) -> None:
+        self.chunks: list[Chunk] = []
+
+    def add(self, chunk, checks):
+        self.chunks.append(copy_chunk(chunk))
+
+    def finish(self, report):
+        return None
+
+    def abort(self, reason):
+        return None
+
+
+def _sim(model: str, keyframe: str | None = None, chunk_size: int = 256, **kw) -> Simulation:
+    if model == "chain":
+        m, name = load_model_string(CHAIN_XML, "chain")
+        kw.setdefault("random_state", True)
+    else:
+        m, name = load_model(model)
+    return Simulation(m, name=name, keyframe=keyframe, chunk_size=chunk_size, **kw)
+
+
+def _record(tmp_path: Path, model: str, keyframe: str | None = None, steps: int = 700,
+            **kw) -> tuple[Path, Report, Keep, Simulation]:
+    sim = _sim(model, keyframe, **kw)
+    path = tmp_path / f"{model}.rrd"
+    keep = Keep()
+    sink = RerunSink(sim.info, run_info(sim), save=path)
+    report = execute(sim, steps, sinks=[keep, sink])
+    return path, report, keep, sim
+
+
+@pytest.fixture(scope="module")
+def quad(tmp_path_factory):
+    return _record(tmp_path_factory.mktemp("quad"), "quadrotor", "hover", steps=700)
+
+
+def _bits(a: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(a).view(np.uint8)
+
+
+def _assert_same_chunks(written: list[Chunk], read: list[Chunk]) -> None:
+    assert sum(len(c) for c in written) == sum(len(c) for c in read)
+    for f in dataclasses.fields(Chunk):
+        a = np.concatenate([getattr(c, f.name) for c in written])
+        b = np.concatenate([getattr(c, f.name) for c in read])
+        assert a.dtype == b.dtype and a.shape == b.shape, f.name
+        assert np.array_equal(_bits(a), _bits(b)), f"{f.name} differs"
+
+
+# ----------------------------------------------------------------------------- round trip
+@pytest.mark.parametrize("model,keyframe", [("free_body", "spin_intermediate"),
+                                            ("chain", None)])
+def test_float64_data_round_trips_bit_exactly(tmp_path, model, keyframe):
+    path, _, keep, sim = _record(tmp_path, model, keyframe, steps=600)
+    rec = read_recording(path)
+    got = list(rec.chunks)
+    assert [len(c) for c in got] == [len(c) for c in keep.chunks]     # same chunking
+    _assert_same_chunks(keep.chunks, got)
+    for f in dataclasses.fields(rec.info):           # the model without its XML file
+        a, b = getattr(sim.info, f.name), getattr(rec.info, f.name)
+        if isinstance(a, np.ndarray):
+            assert a.dtype == b.dtype and np.array_equal(a, b), f.name
+        elif f.name == "geoms":
+            assert len(a) == len(b)
+            for ga, gb in zip(a, b, strict=True):
+                for k in ga:
+                    assert np.array_equal(np.asarray(ga[k]), np.asarray(gb[k])), (k, ga["name"])
+        else:
+            assert a == b, f.name
+    mujoco.MjModel.from_xml_string(rec.info.xml)      # the stored XML compiles
+
+
+def test_quadrotor_round_trip_and_report(quad):
+    path, report, keep, _ = quad
+    rec = read_recording(path)
+    _assert_same_chunks(keep.chunks, list(rec.chunks))
+    want = json.loads(json.dumps(report.to_dict()))
+    want["info"].pop("messages")        # added by the pipeline after the sinks finished
+    assert rec.report.to_dict() == want
+
+
+def test_sparse_rows_are_stored_where_the_redundancy_breaks(tmp_path):
+    """qpos_next that is NOT the next row's qpos (and an odd world pose) survive exactly."""
+    sim = _sim("free_body", "spin_intermediate", chunk_size=100)
+    chunks = [copy_chunk(c) for c in sim.run(300)]
+    chunks[1].qpos_next[17] += 1e-9          # break qpos_next[k] == qpos[k+1]
+    chunks[2].qvel_next[5, 2] = -0.0 if chunks[2].qvel_next[5, 2] == 0 else np.nan
+    chunks[0].xquat[3, 0] = [-1.0, 0.0, 0.0, 0.0]   # world body not the identity pose
+    path = tmp_path / "sparse.rrd"
+    sink = RerunSink(sim.info, {}, save=path)
+    for c in chunks:
+        sink.add(c, [])
+    sink.finish(Report(sim.info.name, 300, []))
+    _assert_same_chunks(chunks, list(read_recording(path).chunks))
+
+
+# ------------------------------------------------------------------------------- inspect
+def test_inspect_gives_the_same_report(tmp_path, capsys):
+    path, report, _, _ = _record(tmp_path, "free_body", "spin_intermediate", steps=900)
+    new, _stored, props, diffs = recheck(path)
+    assert diffs == [] and props["status"] == "complete"
+    assert compare_reports(report, new) == []
+    for a, b in zip(report.checks, new.checks, strict=True):
+        assert (a.name, a.step, a.body, a.samples) == (b.name, b.step, b.body, b.samples)
+        assert a.max_error == b.max_error or (np.isnan(a.max_error) and np.isnan(b.max_error))
+    out = tmp_path / "inspect.json"
+    assert main(["inspect", str(path), "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "quat_propagation" in text and "agrees with the report stored" in text
+    payload = json.loads(out.read_text())
+    assert payload["agrees_with_stored_report"] is True and payload["steps"] == 900
+
+
+def test_inspect_reports_a_disagreeing_stored_report(tmp_path, capsys):
+    """A stored report that the data does not support is caught (exit 1)."""
+    sim = _sim("free_body", "spin_intermediate")
+    path = tmp_path / "forged.rrd"
+
+    class Forge(RerunSink):
+        def finish(self, report):
+            row = report.check("quat_propagation")
+            row.max_error *= 0.5      # a forged maximum error
+            return super().finish(report)
+
+    execute(sim, 500, sinks=[Forge(sim.info, run_info(sim), save=path)])
+    _, _, _, diffs = recheck(path)
+    assert any(d.startswith("quat_propagation.max_error") for d in diffs), diffs
+    assert main(["inspect", str(path)]) == 1
+    assert "DISAGREES" in capsys.readouterr().out
+
+
+def test_inspect_recomputes_with_the_current_math(tmp_path, capsys, monkeypatch):
+    """Inspecting with a wrong convention injected (transposed matrix) fails the check at
+    the step named, and disagrees with the report the correct math stored."""
+    import attitude_lab as al
+
+    path, report, _, _ = _record(tmp_path, "free_body", "spin_intermediate", steps=400)
+    assert report.passed
+    right = al.matrix_from_quat
+    monkeypatch.setattr(al, "matrix_from_quat", lambda q: np.swapaxes(right(q), -1, -2))
+    new, _, _, diffs = recheck(path)
+    row = new.check("matrix_from_quat")
+    assert not row.passed and row.step >= 0 and row.body == "box"
+    assert any(d.startswith("matrix_from_quat.") for d in diffs), diffs
+    assert main(["inspect", str(path)]) == 1
+    out = capsys.readouterr().out
+    assert "FAIL" in out and "DISAGREES" in out
+
+
+# ---------------------------------------------------------------------- what is in the file
+def test_properties_are_in_the_file(quad):
+    path, report, _, sim = quad
+    p = read_recording(path).properties
+    assert p["project"] == "attitude-lab" and p["model"] == "quadrotor"
+    assert p["mujoco_version"] == mujoco.__version__ and p["rerun_version"] == rr.__version__
+    assert p["xml_sha256"] == sim.info.xml_hash and len(p["xml_sha256"]) == 64
+    assert p["integrator"] == sim.info.integrator and p["timestep"] == sim.info.timestep
+    assert json.loads(p["seed"]) == 0 and json.loads(p["keyframe"]) == "hover"
+    assert "tolerances" in p and p["status"] == "complete"
+    assert json.loads(p["report"])["checks"] == json.loads(json.dumps(report.to_dict()))["checks"]
+
+
+def test_blueprint_is_in_the_file(quad):
+    path = quad[0]
+    reader = RrdReader(str(path))
+    (bp,) = reader.blueprints()
+    classes, origins = set(), set()
+    for c in reader.stream(store=bp).to_chunks():
+        rb = c.to_record_batch()
+        for name in rb.schema.names:
+            if name.endswith(":class_identifier"):
+                classes |= {v[0] for v in rb.column(name).to_pylist() if v}
+            if name.endswith(":space_origin"):
+                origins |= {v[0] for v in rb.column(name).to_pylist() if v}
+    assert {"3D", "TimeSeries", "TextLog"} <= classes
+    assert {"/world", "/plots/attitude/quat", "/plots/rates", "/plots/checks"} <= origins
+
+
+def _temporal(path: Path) -> dict[str, list]:
+    out: dict[str, list] = {}
+    for c in RrdReader(str(path)).stream().filter(is_static=False).to_chunks():
+        out.setdefault(c.entity_path, []).append(c.to_record_batch())
+    return out
+
+
+def test_entity_tree_mirrors_the_body_tree(tmp_path):
+    path, _, keep, sim = _record(tmp_path, "chain", steps=300)
+    info = sim.info
+    paths = body_entity_paths(info)
+    assert paths[info.body_names.index("welded")] == "/world/base/arm/slider/welded"
+    assert paths[info.body_names.index("free")] == "/world/free"
+    temporal = _temporal(path)
+    static = {c.entity_path for c in RrdReader(str(path)).stream()
+              .filter(is_static=True).to_chunks()}
+    for b in range(1, info.nbody):
+        assert paths[b] in temporal, paths[b]                        # a pose per step
+    assert "/world/base/arm/slider/welded/geoms/tetra" in static      # the mesh
+    for g in ("cap", "cyl", "ell", "sph", "cube"):
+        assert any(s.endswith(f"/geoms/{g}") for s in static), g
+    assert "/world/paths/free" in temporal and "/world/paths/base" not in temporal
+    # composing the recorded parent-relative poses (x, y, z, w) gives MuJoCo's world pose
+    xquat = np.concatenate([c.xquat for c in keep.chunks])
+    xpos = np.concatenate([c.xpos for c in keep.chunks])
+    import attitude_lab as al
+
+    q_world = {0: np.tile([1.0, 0, 0, 0], (300, 1))}
+    p_world = {0: np.zeros((300, 3))}
+    for b in range(1, info.nbody):
+        rb = temporal[paths[b]]
+        t = np.concatenate([r.column("Transform3D:translation").flatten().flatten().to_numpy(
+            zero_copy_only=False) for r in rb]).reshape(-1, 3)
+        q = np.concatenate([r.column("Transform3D:quaternion").flatten().flatten().to_numpy(
+            zero_copy_only=False) for r in rb]).reshape(-1, 4)
+        q_pb = al.quat_xyzw_to_wxyz(q.astype(np.float64))
+        parent = int(info.body_parentid[b])
+        q_world[b] = al.quat_multiply(q_world[parent], q_pb)
+        p_world[b] = p_world[parent] + al.quat_rotate(q_world[parent], t.astype(np.float64))
+        assert np.max(al.quat_angle_between(q_world[b], xquat[:, b])) < 1e-5, info.body_names[b]
+        assert np.max(np.abs(p_world[b] - xpos[:, b])) < 1e-5, info.body_names[b]
+
+
+def test_time_series_and_events(tmp_path):
+    sim = _sim("quadrotor", "hover", chunk_size=100)
+    path = tmp_path / "events.rrd"
+    sink = RerunSink(sim.info, {}, save=path)
+    n_log = 0
+    original = rr.RecordingStream.log
+
+    def counting_log(self, *a, **k):
+        nonlocal n_log
+        n_log += 1
+        return original(self, *a, **k)
+
+    rr.RecordingStream.log = counting_log
+    try:
+        for c in sim.run(1000):
+            n = len(c)
+            lock = (c.step >= 250) & (c.step < 260)
+            err = np.where(c.step == 420, 1.0, 1e-14)
+            checks = [ChunkCheck("euler_zyx_roundtrip", "d", 1e-10, np.full(n, 1e-15),
+                                 np.zeros(n, int), ["box"], step_flags={"gimbal_lock": lock}),
+                      ChunkCheck("fake", "d", 1e-12, err, np.zeros(n, int), ["box"], unit="rad")]
+            sink.add(c, checks)
+    finally:
+        rr.RecordingStream.log = original
+    assert n_log <= 4      # static series names on the first chunk only, never per step
+    sink.finish(Report(sim.info.name, 1000, []))
+    temporal = _temporal(path)
+    for entity in ("/plots/attitude/quat", "/plots/attitude/euler_zyx", "/plots/rates/omega_body",
+                   "/plots/rates/joints", "/plots/controls", "/plots/sensors",
+                   "/plots/checks/errors", "/plots/checks/tolerances"):
+        assert entity in temporal, entity
+    rows = sum(r.num_rows for r in temporal["/plots/checks/errors"])
+    assert rows == 1000
+    errs = np.concatenate([r.column("Scalars:scalars").flatten().to_numpy(zero_copy_only=False)
+                           for r in temporal["/plots/checks/errors"]]).reshape(1000, 2)
+    assert errs[420, 1] == 0.0 and errs[421, 1] == pytest.approx(-14)   # log10 errors
+    texts = []
+    for r in temporal["/events"]:
+        steps = r.column("step").to_pylist()
+        texts += list(zip(steps, [v[0] for v in r.column("TextLog:text").to_pylist()],
+                          strict=True))
+    assert (250, "gimbal lock entered (euler_zyx_roundtrip)") in texts
+    assert (260, "gimbal lock left (euler_zyx_roundtrip)") in texts
+    fail = [t for s, t in texts if s == 420]
+    assert fail and fail[0].startswith("check fake failed: error 1 rad > tolerance 1e-12 at box")
+
+
+# ----------------------------------------------------------------------------- bad files
+@pytest.fixture(scope="module")
+def good_file(tmp_path_factory):
+    d = tmp_path_factory.mktemp("good")
+    path, _, keep, _ = _record(d, "free_body", "spin_intermediate", steps=2000,
+                               chunk_size=512)
+    return path, keep
+
+
+def _inspect_error(capsys, path: Path, *needles: str) -> str:
+    assert main(["inspect", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "Traceback" not in err and err.count("\n") == 0, err
+    for n in needles:
+        assert n in err, (n, err)
+    return err
+
+
+def test_truncated_file(tmp_path, good_file, capsys):
+    data = good_file[0].read_bytes()
+    for frac in (0.5, 0.9):
+        bad = tmp_path / f"cut{frac}.rrd"
+        bad.write_bytes(data[:int(len(data) * frac)])
+        _inspect_error(capsys, bad, str(bad), "truncated")
+    bad = tmp_path / "cut_header.rrd"
+    bad.write_bytes(data[:7])
+    _inspect_error(capsys, bad, "truncated")
+
+
+def test_corrupt_data_fails_its_checksum(tmp_path, good_file, capsys):
+    path, keep = good_file
+    data = bytearray(path.read_bytes())
+    c = keep.chunks[2]
+    # float64 velocities are incompressible: LZ4 stores them as literals, verbatim
+    at = next(i for i in (data.find(c.qvel[k, 3:].tobytes()) for k in range(len(c))) if i > 0)
+    data[at + 3] ^= 0x01                  # flip one bit of an angular velocity
+    bad = tmp_path / "flipped.rrd"
+    bad.write_bytes(bytes(data))
+    _inspect_error(capsys, bad, "corrupt", "checksum")
+
+
+def test_corrupt_structure(tmp_path, good_file, capsys):
+    data = bytearray(good_file[0].read_bytes())
+    data[40:80] = bytes(40)
+    bad = tmp_path / "zeroed.rrd"
+    bad.write_bytes(bytes(data))
+    _inspect_error(capsys, bad, "corrupt")
+
+
+def test_not_an_rrd_file(tmp_path, capsys):
+    bad = tmp_path / "notes.rrd"
+    bad.write_text("these are my lab notes\n")
+    _inspect_error(capsys, bad, "not a rerun recording")
+    empty = tmp_path / "empty.rrd"
+    empty.write_bytes(b"")
+    _inspect_error(capsys, empty, "empty file")
+    _inspect_error(capsys, tmp_path / "missing.rrd", "no such file")
+
+
+def test_other_rerun_version(tmp_path, good_file, capsys):
+    """rerun writes its version into the .rrd header; a 0.40 file names both versions."""
+    data = bytearray(good_file[0].read_bytes())
+    assert data[:4] == b"RRF2" and (data[4], data[5]) == (0, 41)
+    data[5] = 40
+    bad = tmp_path / "old.rrd"
+    bad.write_bytes(bytes(data))
+    err = _inspect_error(capsys, bad, "rerun 0.40.0", f"rerun {rr.__version__}")
+    assert "re-record" in err
+
+
+def test_rrd_from_another_program(tmp_path, capsys):
+    path = tmp_path / "other.rrd"
+    rec = rr.RecordingStream("someone_else")
+    rec.save(str(path))
+    rec.log("points", rr.Points3D([[0, 0, 0]]))
+    rec.flush()
+    rec.disconnect()
+    _inspect_error(capsys, path, "not an attitude-lab recording")
+
+
+# ------------------------------------------------------------------------- output options
+def test_unwritable_output_is_an_error_before_simulating(tmp_path, capsys, monkeypatch):
+    import attitude_lab.sim.harness as harness
+
+    def no_run(self, n):
+        raise AssertionError("simulated although the output path is bad")
+
+    monkeypatch.setattr(harness.Simulation, "run", no_run)
+    for bad, needle in ((tmp_path / "nodir" / "x.rrd", "does not exist"),
+                        (tmp_path / "x.txt", "must end in .rrd"),
+                        (tmp_path, "must end in .rrd")):
+        assert main(["run", "--duration", "0.01", "--save", str(bad)]) == 2
+        err = capsys.readouterr().err
+        assert needle in err and "Traceback" not in err, err
+    d = tmp_path / "dir.rrd"
+    d.mkdir()
+    assert main(["run", "--duration", "0.01", "--save", str(d)]) == 2
+    assert "is a directory" in capsys.readouterr().err
+
+
+def test_default_output_goes_to_runs(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "--duration", "0.05"]) == 0
+    out = capsys.readouterr().out
+    (f,) = (tmp_path / "runs").glob("free_body-*.rrd")
+    assert f"recording saved to {Path('runs') / f.name}" in out
+    assert read_recording(f).properties["status"] == "complete"
+
+
+def test_viewer_options_need_a_display(monkeypatch, tmp_path, capsys):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert main(["run", "--duration", "0.01", "--spawn"]) == 2
+    assert "--spawn needs a display" in capsys.readouterr().err
+    path, _, _, _ = _record(tmp_path, "free_body", "spin_intermediate", steps=50)
+    assert main(["replay", str(path)]) == 2
+    assert "--web" in capsys.readouterr().err
+    assert main(["run", "--duration", "0.01", "--no-record", "--save", "x.rrd"]) == 2
+
+
+# ---------------------------------------------------------------------------- interruption
+@pytest.mark.parametrize("sig,code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_interrupted_run_leaves_a_readable_recording(tmp_path, sig, code, capsys):
+    path = tmp_path / "long.rrd"
+    proc = subprocess.Popen([sys.executable, "-m", "attitude_lab", "run", "--duration",
+                             "100000", "--save", str(path)], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and (not path.exists()
+                                               or path.stat().st_size < 3_000_000):
+            assert proc.poll() is None, proc.communicate()
+            time.sleep(0.2)
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == code, err
+    assert "Traceback" not in err
+    rec = read_recording(path)
+    assert rec.properties["status"] == "interrupted" and rec.properties["has_footer"]
+    assert "interrupted" in rec.properties["reason"]
+    steps = sum(len(c) for c in rec.chunks)
+    assert steps >= 4096 and steps % 4096 == 0            # whole chunks only
+    assert rec.report is not None and rec.report.steps == steps
+    assert main(["inspect", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "status interrupted" in out and "agrees with the partial report" in out
+
+
+# ------------------------------------------------------------------------------- snapshot
+def test_snapshot_without_vulkan_names_the_packages(tmp_path, monkeypatch, capsys):
+    import attitude_lab.record.viewer as viewer
+
+    path, _, _, _ = _record(tmp_path, "free_body", "spin_intermediate", steps=50)
+    monkeypatch.setattr(viewer, "software_vulkan_missing", lambda: "the Vulkan loader")
+    assert main(["snapshot", str(path), "-o", str(tmp_path / "x.png")]) == 2
+    err = capsys.readouterr().err
+    assert "mesa-vulkan-drivers libvulkan1" in err and "Traceback" not in err
+    assert main(["snapshot", str(path), "-o", str(tmp_path / "x.png"), "--step", "99"]) == 2
+    assert "outside the recording" in capsys.readouterr().err
+
+
+def test_snapshot_writes_a_png(quad, tmp_path, capsys):
+    from attitude_lab.record.viewer import software_vulkan_missing
+
+    missing = software_vulkan_missing()
+    if missing:
+        pytest.skip(f"headless snapshot needs software Vulkan: {missing} missing "
+                    f"(apt-get install mesa-vulkan-drivers libvulkan1)")
+    out = tmp_path / "shot.png"
+    assert main(["snapshot", str(quad[0]), "-o", str(out), "--step", "350"]) == 0
+    data = out.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000
+    assert "step 350" in capsys.readouterr().out
+
+
+def test_sink_rejects_use_after_close(tmp_path):
+    sim = _sim("free_body", "spin_intermediate")
+    sink = RerunSink(sim.info, {}, save=tmp_path / "c.rrd")
+    assert "saved to" in sink.finish(ReportBuilder(sim.info.name).finish())
+    chunk = next(iter(sim.run(10)))
+    with pytest.raises(RecordingError, match="closed"):
+        sink.add(chunk, [])
+
+
+def test_schema_model_json_is_exact():
+    sim = _sim("chain")
+    info2 = sc.model_info_from_json(sc.model_info_to_json(sim.info), sim.info.xml)
+    assert np.array_equal(info2.ctrl_range, sim.info.ctrl_range)        # with infinities
+    assert info2.body_quat.tobytes() == sim.info.body_quat.tobytes()
