@@ -25,6 +25,7 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation, Slerp
 
 import attitude_lab as al
+from attitude_lab.math.euler import GIMBAL_LOCK_TOL
 
 SETTINGS = settings(max_examples=60, deadline=None, derandomize=True,
                     suppress_health_check=[HealthCheck.too_slow])
@@ -176,7 +177,11 @@ def test_euler_round_trips(seq: str, intrinsic: bool, data) -> None:
     assert_float64(back, back_q)
     assert_close(al.matrix_from_euler(back, seq, intrinsic=intrinsic), R)
     assert_same_rotation(al.quat_from_euler(back_q, seq, intrinsic=intrinsic), q)
-    assert np.array_equal(lock, lock_q)
+    # the matrix and quaternion paths agree on the lock flag, except for rotations whose
+    # middle angle sits on the tolerance boundary itself (there rounding decides)
+    dist = np.min([np.abs(back_q[..., 1] - v) for v in _lock_values(seq)], axis=0)
+    on_edge = np.abs(dist - GIMBAL_LOCK_TOL) < 1e-12
+    assert np.array_equal(lock[~on_edge], lock_q[~on_edge])
     # angles that are already in range and away from lock and from ±π come back unchanged
     middle_ok = ((np.abs(angles[..., 1]) < np.pi / 2 - 1e-6) if seq[0] != seq[2]
                  else ((angles[..., 1] > 1e-6) & (angles[..., 1] < np.pi - 1e-6)))

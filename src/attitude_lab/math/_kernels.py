@@ -43,10 +43,14 @@ def matrix_from_quat_kernel(qT: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     Uses ``s = 2 / |q|²`` so the matrix is exact for any non-zero norm (the caller checks
     the returned norms: zero gives NaN here and an error there).
     """
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return _matrix_from_quat(qT)
+
+
+def _matrix_from_quat(qT: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     w, x, y, z = qT
     n2 = w * w + x * x + y * y + z * z
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = 2.0 / n2
+    s = 2.0 / n2
     xs, ys, zs = x * s, y * s, z * s
     wx, wy, wz = w * xs, w * ys, w * zs
     xx, xy, xz = x * xs, x * ys, x * zs
@@ -115,13 +119,16 @@ def quat_from_matrix_kernel(RT: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def euler_from_quat_kernel(qT: np.ndarray, *, i: int, j: int, k: int, symmetric: bool,
-                           sign: int, intrinsic: bool, lock_tol: float
+                           sign: int, intrinsic: bool, lock_tol: float, exact_tol: float
                            ) -> tuple[np.ndarray, np.ndarray]:
     """Bernardes–Viollet decomposition of (4, b) quaternions (any non-zero scale).
 
     ``i, j, k`` are the axes of the equivalent EXTRINSIC sequence (k already replaced for
-    symmetric sequences), ``sign`` the permutation parity. Returns (3, b) angles in the
-    caller's order and a (2, b) array: lock flag (0/1) and squared norm.
+    symmetric sequences), ``sign`` the permutation parity. Rows whose middle angle is within
+    ``lock_tol`` of the singularity are flagged; within ``exact_tol`` (where the split of
+    first and third angle is lost to rounding) the third angle is set to 0. Returns (3, b)
+    angles in the caller's order, each of the first/third in (−π, π], and a (2, b) array:
+    lock flag (0/1) and squared norm.
     """
     w, qi, qj, qk = qT[0], qT[1 + i], qT[1 + j], qT[1 + k] * sign
     if symmetric:
@@ -131,24 +138,25 @@ def euler_from_quat_kernel(qT: np.ndarray, *, i: int, j: int, k: int, symmetric:
     n = qT.shape[1]
     angles = np.empty((3, n))
     mid = 2.0 * np.arctan2(np.hypot(c, d), np.hypot(a, b))
-    lock0 = np.abs(mid) <= lock_tol
-    lockpi = np.abs(mid - np.pi) <= lock_tol
-    lock = lock0 | lockpi
+    lock = (np.abs(mid) <= lock_tol) | (np.abs(mid - np.pi) <= lock_tol)
+    lock0 = np.abs(mid) <= exact_tol
+    lockpi = np.abs(mid - np.pi) <= exact_tol
+    exact = lock0 | lockpi
     half_sum = np.arctan2(b, a)
     half_diff = np.arctan2(d, c)
     first, third = (2, 0) if intrinsic else (0, 2)
     np.subtract(half_sum, half_diff, out=angles[first])
     np.add(half_sum, half_diff, out=angles[third])
-    if lock.any():
+    if exact.any():
         # only the sum (at 0) or difference (at π) is defined: third angle := 0
-        angles[2][lock] = 0.0
+        angles[2][exact] = 0.0
         angles[0][lock0] = 2.0 * half_sum[lock0]
         angles[0][lockpi] = (2.0 * half_diff[lockpi]) * (1.0 if intrinsic else -1.0)
     angles[1] = mid
     if not symmetric:
         angles[third] *= sign
         angles[1] -= np.pi / 2
-    angles[angles < -np.pi] += 2 * np.pi
+    angles[angles <= -np.pi] += 2 * np.pi
     angles[angles > np.pi] -= 2 * np.pi
     extra = np.empty((2, n))
     extra[0] = lock

@@ -8,12 +8,15 @@ required keyword, and ``angles[..., i]`` is the rotation about axis ``seq[i]``:
 - ``intrinsic=False`` (fixed axes): ``R = R_seq[2](a2) @ R_seq[1](a1) @ R_seq[0](a0)``,
   ``q = q2 ⊗ q1 ⊗ q0`` (the composition order of eq. 20).
 
-Decomposition ranges: first and third angle in [−π, π]; middle angle in [−π/2, π/2] for
+Decomposition ranges: first and third angle in (−π, π]; middle angle in [−π/2, π/2] for
 Tait–Bryan sequences (three different axes) and [0, π] for classic sequences (first = third).
-At gimbal lock (middle angle within ``GIMBAL_LOCK_TOL`` of ±π/2, resp. of 0 or π) only the
-sum or difference of the first and third angle is defined: the third angle is set to 0, the
-angles still reproduce the rotation, and one ``GimbalLockWarning`` is issued per call
-(``return_lock=True`` returns the mask instead of warning).
+Gimbal lock: when the middle angle is within ``GIMBAL_LOCK_TOL`` of ±π/2 (Tait–Bryan), resp.
+of 0 or π (classic), the first and third angles are ill-conditioned (only their sum or
+difference is well defined): such rotations are flagged and one ``GimbalLockWarning`` is
+issued per call (``return_lock=True`` returns the mask instead of warning). Where the
+singularity is exact to rounding (within ``GIMBAL_EXACT_TOL``) the third angle is set to 0
+and the first absorbs the rotation. In every case the angles reproduce the rotation to
+~1e-12.
 
 Decomposition uses the direct quaternion method of Bernardes & Viollet (2022, PLoS ONE
 17(11): e0276302), which handles all 12 sequences with one formula.
@@ -40,6 +43,10 @@ EULER_SEQUENCES: tuple[str, ...] = (
 #: Middle-angle distance from the singularity (radians) treated as gimbal lock. Below it the
 #: first and third angles cannot be separated to better than ~1e-9 rad.
 GIMBAL_LOCK_TOL = 1e-7
+
+#: Middle-angle distance from the singularity below which the split between first and third
+#: angle is lost to rounding; the third angle is then set to 0 (error <= 1e-14 * |angle|).
+GIMBAL_EXACT_TOL = 1e-14
 
 
 class GimbalLockWarning(UserWarning):
@@ -146,7 +153,8 @@ def _decompose(q: np.ndarray, axes: tuple[int, int, int], intrinsic: bool
         k = 3 - i - j
     sign = (i - j) * (j - k) * (k - i) // 2  # +1 for a cyclic (even) permutation, else −1
     kernel = partial(euler_from_quat_kernel, i=i, j=j, k=k, symmetric=symmetric, sign=sign,
-                     intrinsic=intrinsic, lock_tol=GIMBAL_LOCK_TOL)
+                     intrinsic=intrinsic, lock_tol=GIMBAL_LOCK_TOL,
+                     exact_tol=GIMBAL_EXACT_TOL)
     angles, extra = blockwise(kernel, [q.reshape(-1, 4)], [3, 2])
     batch = q.shape[:-1]
     check_unit_norm2(extra[:, 1].reshape(batch), "q")

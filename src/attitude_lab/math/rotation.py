@@ -21,7 +21,7 @@ ROTATION_TOL = 1e-6
 
 
 def _basic(angle: Any, axis: int) -> np.ndarray:
-    a = as_scalars(angle, "angle")
+    a = as_scalars(angle, "angle", plural=False)
     c, s = np.cos(a), np.sin(a)
     R = np.zeros((*a.shape, 3, 3))
     i, j = [(1, 2), (2, 0), (0, 1)][axis]
