@@ -190,7 +190,7 @@ def test_ghost_recording_holds_both_bodies(tmp_path, runs):
     res = grader.grade(run, SUBS / "lab08_buggy.py", LIMITS)
     msg = _record(str(tmp_path / "g.rrd"), run, res)
     assert "max angle error" in msg
-    from rerun.chunk import RrdReader  # noqa: PLC0415
+    from rerun.chunk import RrdReader
 
     paths = set()
     for chunk in RrdReader(str(tmp_path / "g.rrd")).stream().to_chunks():

@@ -6,7 +6,7 @@ def _spin(*args):
         try:
             while True:
                 pass
-        except BaseException:  # noqa: BLE001
+        except BaseException:
             continue
 
 

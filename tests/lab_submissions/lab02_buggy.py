@@ -24,13 +24,13 @@ _R = {"x": rot_x, "z": rot_z,
 
 def compose_intrinsic(axes, angles):
     R = np.eye(3)
-    for a, t in zip(axes, angles):
+    for a, t in zip(axes, angles, strict=False):
         R = _R[a](t) @ R  # fixed-axes order: wrong
     return R
 
 
 def compose_extrinsic(axes, angles):
     R = np.eye(3)
-    for a, t in zip(axes, angles):
+    for a, t in zip(axes, angles, strict=False):
         R = _R[a](t) @ R
     return R

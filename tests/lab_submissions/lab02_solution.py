@@ -23,7 +23,7 @@ def compose_intrinsic(axes, angles):
     if len(axes) == 3:
         return al.matrix_from_euler(angles, axes, intrinsic=True)
     R = np.eye(3)
-    for a, t in zip(axes, angles):
+    for a, t in zip(axes, angles, strict=False):
         R = R @ _R[a](t)
     return R
 
@@ -32,6 +32,6 @@ def compose_extrinsic(axes, angles):
     if len(axes) == 3:
         return al.matrix_from_euler(angles, axes, intrinsic=False)
     R = np.eye(3)
-    for a, t in zip(axes, angles):
+    for a, t in zip(axes, angles, strict=False):
         R = _R[a](t) @ R
     return R

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from attitude_lab.grading import mistakes as _mistakes
-from attitude_lab.grading.sandbox import CallResult, Failure
+from attitude_lab.grading.sandbox import CallResult, WorkerError
 
 Value = Any  # an array, or a list of arrays (a tuple return)
 
@@ -274,10 +274,10 @@ def _call_output(r: CallResult) -> str:
     return text
 
 
-def evaluate(check: Check, results: list[CallResult] | Failure) -> Outcome:
+def evaluate(check: Check, results: list[CallResult] | WorkerError) -> Outcome:
     """Score one check from the worker's replies (or the failure that replaced them)."""
     head = f"{check.description}\n" if check.description else ""
-    if isinstance(results, Failure):
+    if isinstance(results, WorkerError):
         status = {"timeout": "timeout", "died": "crashed", "garbled": "crashed",
                   "import": "error", "budget": "timeout"}.get(results.kind, "error")
         return Outcome(check.name, 0.0, check.points, status,

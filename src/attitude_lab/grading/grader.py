@@ -23,7 +23,7 @@ import numpy as np
 from attitude_lab.errors import UsageError
 from attitude_lab.grading.checks import Check, Outcome, evaluate
 from attitude_lab.grading.labs import LabInfo, load_checks_module
-from attitude_lab.grading.sandbox import Failure, Limits, Sandbox
+from attitude_lab.grading.sandbox import Limits, Sandbox, WorkerError
 
 
 @dataclass
@@ -106,14 +106,14 @@ def grade(run: GradingRun, submission: str | os.PathLike[str],
                     import_problem += " (your file calls sys.exit/exit() when imported)"
                 if info.traceback.strip():
                     import_problem += "\n" + info.traceback.strip()[-1500:]
-            fail = Failure("import", f"your file could not be imported - {import_problem}")
+            fail = WorkerError("import", f"your file could not be imported - {import_problem}")
             outcomes = [evaluate(c, fail) for c in run.checks]
         else:
             missing = [f for f in run.functions if f not in info.functions]
             for c in run.checks:
                 try:
                     results: Any = box.call(c.calls())
-                except Failure as f:
+                except WorkerError as f:
                     results = f
                 outcomes.append(evaluate(c, results))
         box.close()

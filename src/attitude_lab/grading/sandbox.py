@@ -170,7 +170,7 @@ def _kill_orphans(start_ticks: int, keep: set[int]) -> int:
     return n
 
 
-class Failure(Exception):
+class WorkerError(Exception):
     """A request produced no reply: timeout, crash, closed pipe or malformed frame."""
 
     def __init__(self, kind: str, message: str) -> None:
@@ -209,7 +209,7 @@ class ImportInfo:
     traceback: str = ""
     stdout: str = ""
     stderr: str = ""
-    failure: Failure | None = None
+    failure: WorkerError | None = None
 
 
 class _Drain(threading.Thread):
@@ -269,7 +269,7 @@ def _encode(obj: Any) -> bytes:
 
 
 def decode_payload(payload: bytes) -> Any:
-    """Parse one frame's payload; raise :class:`Failure` on anything unexpected.
+    """Parse one frame's payload; raise :class:`WorkerError` on anything unexpected.
 
     Only JSON and numeric ``.npy`` blobs are accepted (``allow_pickle=False``); arrays come
     back as float64.
@@ -293,19 +293,19 @@ def decode_payload(payload: bytes) -> Any:
                 raise ValueError(f"array of dtype {a.dtype}")
             arrays.append(np.asarray(a, dtype=np.float64))
             pos += n
-    except Failure:
+    except WorkerError:
         raise
     except Exception as e:
-        raise Failure("garbled", f"the worker sent a malformed reply ({e})") from None
+        raise WorkerError("garbled", f"the worker sent a malformed reply ({e})") from None
 
     def dec(x: Any, depth: int = 0) -> Any:
         if depth > 20:
-            raise Failure("garbled", "the worker sent a too deeply nested reply")
+            raise WorkerError("garbled", "the worker sent a too deeply nested reply")
         if isinstance(x, dict):
             if set(x) == {"__array__"}:
                 i = x["__array__"]
                 if not isinstance(i, int) or not 0 <= i < len(arrays):
-                    raise Failure("garbled", "the worker sent a bad array reference")
+                    raise WorkerError("garbled", "the worker sent a bad array reference")
                 return arrays[i]
             return {k: dec(v, depth + 1) for k, v in x.items()}
         if isinstance(x, list):
@@ -322,14 +322,14 @@ def _str(d: dict, key: str, limit: int = 4000) -> str:
 
 def _call_result(d: Any) -> CallResult:
     if not isinstance(d, dict):
-        raise Failure("garbled", "the worker sent a malformed call result")
+        raise WorkerError("garbled", "the worker sent a malformed call result")
     ok = d.get("ok") is True
     value = d.get("value") if ok else None
     if ok:
         bad = not (isinstance(value, np.ndarray) or (
             isinstance(value, list) and all(isinstance(v, np.ndarray) for v in value)))
         if bad:
-            raise Failure("garbled", "the worker sent a result that is not an array")
+            raise WorkerError("garbled", "the worker sent a result that is not an array")
     secs = d.get("seconds", 0.0)
     return CallResult(ok=ok, value=value, error=_str(d, "error", 200),
                       message=_str(d, "message"), traceback=_str(d, "traceback"),
@@ -347,7 +347,7 @@ class Sandbox:
     limits : Limits
 
     Use as a context manager; :meth:`call` sends one request (a list of calls) and returns
-    one :class:`CallResult` per call, or raises :class:`Failure`.
+    one :class:`CallResult` per call, or raises :class:`WorkerError`.
     """
 
     def __init__(self, submission: str | os.PathLike[str], limits: Limits | None = None) -> None:
@@ -382,7 +382,7 @@ class Sandbox:
         """Start a worker and import the submission; returns (and keeps) the import info."""
         self._kill()
         if self._time_left() <= 0:
-            info = ImportInfo(ok=False, failure=Failure(
+            info = ImportInfo(ok=False, failure=WorkerError(
                 "budget", "the grading time budget for this submission is used up"))
             self.import_info = info
             return info
@@ -418,14 +418,14 @@ class Sandbox:
         try:
             hello = self._read_frame(min(self.limits.import_timeout, self._time_left()),
                                      what="starting Python and importing your file")
-        except Failure as f:
+        except WorkerError as f:
             self._kill()
             info = ImportInfo(ok=False, failure=f)
             self.import_info = info
             return info
         if not isinstance(hello, dict) or hello.get("kind") != "hello":
             self._kill()
-            info = ImportInfo(ok=False, failure=Failure(
+            info = ImportInfo(ok=False, failure=WorkerError(
                 "garbled", "the worker sent a malformed start-up message"))
         elif hello.get("ok") is True:
             funcs = hello.get("functions", [])
@@ -500,13 +500,13 @@ class Sandbox:
         while len(buf) < n:
             left = end - time.monotonic()
             if left <= 0:
-                raise Failure("timeout", f"timed out {what}")
+                raise WorkerError("timeout", f"timed out {what}")
             r, _, _ = select.select([self._resp_r], [], [], left)
             if not r:
                 continue
             chunk = os.read(self._resp_r, min(n - len(buf), 1 << 20))
             if not chunk:
-                raise Failure("died", self._exit_description())
+                raise WorkerError("died", self._exit_description())
             buf += chunk
         return bytes(buf)
 
@@ -514,29 +514,29 @@ class Sandbox:
         end = time.monotonic() + max(timeout, 0.0)
         (n,) = struct.unpack(">Q", self._read_exact(8, end, what))
         if n > MAX_REPLY_BYTES:
-            raise Failure("garbled", f"the reply is too large ({n} bytes)")
+            raise WorkerError("garbled", f"the reply is too large ({n} bytes)")
         return decode_payload(self._read_exact(n, end, what))
 
     def call(self, calls: list[dict[str, Any]], timeout: float | None = None) -> list[CallResult]:
         """Run ``calls`` (``{"func", "args", "kwargs"}`` each) in the worker.
 
-        Returns one :class:`CallResult` per call. Raises :class:`Failure` when the worker
+        Returns one :class:`CallResult` per call. Raises :class:`WorkerError` when the worker
         does not answer in time (it is then killed and restarted for the next request),
         when the submission failed to import, or when the time budget is used up.
         """
         if self._proc is None:
             if self.import_info is not None and not self.import_info.ok \
                     and self.import_info.failure is None:
-                raise Failure("import", "your file failed to import")
+                raise WorkerError("import", "your file failed to import")
             if self.import_info is not None:
                 self.restarts += 1
             info = self.start()
             if not info.ok:
-                raise info.failure or Failure("import", "your file failed to import")
+                raise info.failure or WorkerError("import", "your file failed to import")
         left = self._time_left()
         if left <= 0:
             self._kill()
-            raise Failure("budget", "the grading time budget for this submission is used up")
+            raise WorkerError("budget", "the grading time budget for this submission is used up")
         timeout = min(self.limits.call_timeout if timeout is None else timeout, left)
         rid = self._next_id
         self._next_id += 1
@@ -547,13 +547,13 @@ class Sandbox:
                                      "too slow?)")
             if not isinstance(reply, dict) or reply.get("id") != rid \
                     or reply.get("kind") != "reply":
-                raise Failure("garbled", "the worker sent a reply that does not match the "
+                raise WorkerError("garbled", "the worker sent a reply that does not match the "
                               "request (did your code write to the grader's channel?)")
             results = reply.get("results")
             if not isinstance(results, list) or len(results) != len(calls):
-                raise Failure("garbled", "the worker sent the wrong number of results")
+                raise WorkerError("garbled", "the worker sent the wrong number of results")
             return [_call_result(r) for r in results]
-        except Failure:
+        except WorkerError:
             self._kill()
             raise
 
@@ -563,7 +563,7 @@ class Sandbox:
         while view:
             left = end - time.monotonic()
             if left <= 0:
-                raise Failure("timeout", f"timed out after {timeout:g} s (the worker stopped "
+                raise WorkerError("timeout", f"timed out after {timeout:g} s (the worker stopped "
                               "reading requests)")
             _, w, _ = select.select([], [self._req_w], [], left)
             if not w:
@@ -571,5 +571,5 @@ class Sandbox:
             try:
                 n = os.write(self._req_w, view[:65536])
             except BrokenPipeError:
-                raise Failure("died", self._exit_description()) from None
+                raise WorkerError("died", self._exit_description()) from None
             view = view[n:]

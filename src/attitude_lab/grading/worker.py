@@ -187,14 +187,14 @@ def _tb_tail(exc: BaseException, limit: int = 6) -> str:
     try:
         lines = traceback.format_exception(type(exc), exc, exc.__traceback__, limit=-limit)
         return "".join(lines)[-3000:]
-    except BaseException:  # noqa: BLE001 - a student exception with a broken __str__
+    except BaseException:
         return ""
 
 
 def _safe_str(exc: BaseException) -> str:
     try:
         return str(exc)[:2000]
-    except BaseException:  # noqa: BLE001
+    except BaseException:
         return "<exception message could not be printed>"
 
 
@@ -211,6 +211,7 @@ def main(argv: list[str]) -> int:
 
     if drop:
         _drop_privileges(workdir)
+    sys.dont_write_bytecode = True  # -I ignores PYTHONDONTWRITEBYTECODE
     sys.argv = [submission]
     sys.path.insert(0, workdir)
 
@@ -230,7 +231,7 @@ def main(argv: list[str]) -> int:
         hello["ok"] = True
         hello["functions"] = sorted(k for k, v in vars(module).items()
                                     if callable(v) and not k.startswith("_"))
-    except BaseException as e:  # noqa: BLE001 - SystemExit included: report, don't exit
+    except BaseException as e:
         hello["ok"] = False
         hello["error"] = type(e).__name__
         hello["message"] = _safe_str(e)
@@ -265,7 +266,7 @@ def main(argv: list[str]) -> int:
                 else:
                     value = fn(*call["args"], **call["kwargs"])
                     res = {"ok": True, "value": _to_arrays(value, np)}
-            except BaseException as e:  # noqa: BLE001 - SystemExit/KeyboardInterrupt too
+            except BaseException as e:
                 res = {"ok": False, "error": type(e).__name__, "message": _safe_str(e),
                        "traceback": _tb_tail(e)}
             finally:

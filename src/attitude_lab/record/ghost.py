@@ -64,7 +64,7 @@ def write_ghost(path: str | os.PathLike[str], *, body: str, time: np.ndarray,
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         rec.save(str(path))
-    except Exception as e:  # noqa: BLE001 - rerun raises assorted errors for bad paths
+    except Exception as e:
         raise RecordingError(f"cannot write {path}: {e}") from None
     base = f"world/mujoco/{body}"
     ghost = f"world/student/{body}"

@@ -14,6 +14,7 @@ free joint's ``qvel[3:6]`` is ``omega_body``. Kinematic quantities are read afte
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 from typing import Any
 
@@ -94,7 +95,7 @@ def free_body_trajectory(rng: np.random.Generator, *, n_samples: int = 40,
         data.qpos[3:7] = random_quats(rng, 1)[0]
         data.qvel[3:6] += rng.normal(scale=0.3, size=3)
     dt = float(model.opt.timestep)
-    n_steps = int(round(duration / dt))
+    n_steps = round(duration / dt)
     sample_steps = np.unique(np.sort(rng.choice(n_steps, size=n_samples, replace=False)))
     sample_steps[0] = 0
     out: dict[str, list] = {k: [] for k in ("time", "step", "q", "R", "p", "w", "sp", "sR")}
@@ -233,7 +234,7 @@ def gimbal_sweep(rng: np.random.Generator, *, n_samples: int = 60,
     model, data = load_bundled("gimbal")
     mujoco.mj_resetData(model, data)
     dt = float(model.opt.timestep)
-    n_steps = int(round(duration / dt))
+    n_steps = round(duration / dt)
     f = rng.uniform(0.2, 0.4, size=3)
     ph = rng.uniform(0, 2 * np.pi, size=3)
     amp = np.array([2.5, 1.8, 2.5])
@@ -279,7 +280,7 @@ def quadrotor_camera(rng: np.random.Generator, *, n_samples: int = 30,
     cam = _site(model, "camera")
     hover = data.ctrl[:4].copy()
     dt = float(model.opt.timestep)
-    n_steps = int(round(duration / dt))
+    n_steps = round(duration / dt)
     sample = set(np.linspace(0, n_steps - 1, n_samples).astype(int).tolist())
     f = rng.uniform(0.5, 1.5, size=2)
     ph = rng.uniform(0, 2 * np.pi, size=2)
@@ -316,7 +317,7 @@ def quadrotor_camera(rng: np.random.Generator, *, n_samples: int = 30,
     world_T = [_T(res[f"R_world_{b}"], res[f"p_world_{b}"]) for b in QUAD_CHAIN]
     world_T.append(_T(res["R_world_camera"], res["p_world_camera"]))
     chain = [world_T[0]]
-    for parent, child in zip(world_T[:-1], world_T[1:], strict=True):
+    for parent, child in itertools.pairwise(world_T):
         chain.append(np.linalg.solve(parent, child))
     for c in chain:  # clean the bottom row of the numerically solved relative poses
         c[:, 3, :3] = 0.0

@@ -1,4 +1,0 @@
-"""Hostile: not even Python."""
-
-def quat_multiply(p, q)
-    return p
