@@ -293,10 +293,18 @@ class Mixer:
         """
         n = self._n
         ux, uy, uz, uT = self._ux, self._uy, self._uz, self._uT
+        lo, hi = self._lo, self._hi
+        res = self.last
+        # fast path: the exact solution is within the limits
+        f = [ux[i] * tau_x + uy[i] * tau_y + uz[i] * tau_z + uT[i] * thrust for i in range(n)]
+        if all(lo[i] <= f[i] <= hi[i] for i in range(n)):
+            res.rp_scale = res.yaw_scale = 1.0
+            res.thrust = thrust
+            res.saturated = False
+            return f
         a = [ux[i] * tau_x + uy[i] * tau_y for i in range(n)]
         b = [uz[i] * tau_z for i in range(n)]
         span = self._span
-        res = self.last
         res.rp_scale = 1.0
         res.yaw_scale = 1.0
         sa = max(a) - min(a)
@@ -318,7 +326,6 @@ class Mixer:
             res.yaw_scale = s
         # collective: T in [max (lo - c)/u, min (hi - c)/u] for u > 0
         t_lo, t_hi = -math.inf, math.inf
-        lo, hi = self._lo, self._hi
         for i in range(n):
             u = uT[i]
             if u > 1e-15:

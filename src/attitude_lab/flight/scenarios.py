@@ -405,8 +405,9 @@ class ScenarioRun:
         self.imu_spec = imu_spec
         g = np.asarray(info.gravity, dtype=np.float64)
         self.gravity = float(np.linalg.norm(g))
-        if self.gravity <= 0:
-            raise ModelError(f"model {info.name!r} has no gravity: nothing to hover against")
+        if self.gravity <= 0 or abs(g[0]) + abs(g[1]) > 1e-9 * self.gravity or g[2] >= 0:
+            raise ModelError(f"model {info.name!r} has gravity {g.tolist()}; the flight "
+                             "controllers and estimators need gravity along -z (world z up)")
         self.gravity_world = tuple(float(x) for x in g)
         root = self.geometry.root_body
         j = int(info.body_jntadr[root])
@@ -455,7 +456,10 @@ class ScenarioRun:
         names = dict(SERIES_COLUMNS)
         if self.controller_name == "euler":
             names.update(EULER_SERIES)
-        self.series = {k: np.full((n, c), np.nan) for k, c in names.items()}
+        self._series_cols = names
+        # one (n, width) buffer written with ONE assignment per step; series are views
+        self._buf = np.full((n, sum(names.values())), np.nan)
+        self._series_views()
         self._anchored = False
         self._rows: list[list[float]] = []
         self.position.reset()
@@ -468,13 +472,20 @@ class ScenarioRun:
         self.policy.calls = 0
         self.policy.wall = 0.0
 
+    def _series_views(self) -> None:
+        self.series = {}
+        c = 0
+        for k, w in self._series_cols.items():
+            self.series[k] = self._buf[:, c:c + w]
+            c += w
+
     def _grow(self, step: int) -> None:
-        n_old = next(iter(self.series.values())).shape[0]
+        n_old = self._buf.shape[0]
         n = max(step + 1, 2 * n_old)
-        for k, a in list(self.series.items()):
-            b = np.full((n, a.shape[1]), np.nan)
-            b[:n_old] = a
-            self.series[k] = b
+        b = np.full((n, self._buf.shape[1]), np.nan)
+        b[:n_old] = self._buf
+        self._buf = b
+        self._series_views()
         for k, a in list(self._truth.items()):
             b = np.full((n, *a.shape[1:]), np.nan)
             b[:n_old] = a
@@ -501,7 +512,7 @@ class ScenarioRun:
                  sensordata: np.ndarray) -> np.ndarray:
         if not self._anchored:
             self._anchor(qpos)
-        if k >= self.series["control/mode"].shape[0]:
+        if k >= self._buf.shape[0]:
             self._grow(k)
         rows = self._rows
         row = rows[k] if k < len(rows) else rows[-1]
@@ -568,9 +579,7 @@ class ScenarioRun:
         for i, a in enumerate(self._rotor_ids):
             ctrl[a] = f[i]
 
-        # series (rows = step)
-        s = self.series
-        s["estimate/q_world_body"][k] = (qew, qex, qey, qez)
+        # series (rows = step), one row assignment in SERIES_COLUMNS order
         qw, qx, qy, qz = q
         n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
         qw, qx, qy, qz = qw / n, qx / n, qy / n, qz / n
@@ -579,29 +588,23 @@ class ScenarioRun:
         dx = qw * qex - qx * qew - qy * qez + qz * qey
         dy = qw * qey + qx * qez - qy * qew - qz * qex
         dz = qw * qez - qx * qey + qy * qex - qz * qew
-        s["estimate/error_deg"][k, 0] = math.degrees(
-            2.0 * math.atan2(math.sqrt(dx * dx + dy * dy + dz * dz), abs(dw)))
+        err = math.degrees(2.0 * math.atan2(math.sqrt(dx * dx + dy * dy + dz * dz), abs(dw)))
         # tilt: "up" seen in the body, R^T e_z (blind to heading, which gravity cannot see)
-        tz = (2.0 * (qx * qz - qw * qy), 2.0 * (qy * qz + qw * qx), 1.0 - 2.0 * (qx * qx + qy * qy))
-        ez = (2.0 * (qex * qez - qew * qey), 2.0 * (qey * qez + qew * qex),
-              1.0 - 2.0 * (qex * qex + qey * qey))
-        cz = tz[0] * ez[0] + tz[1] * ez[1] + tz[2] * ez[2]
-        sz = math.sqrt((tz[1] * ez[2] - tz[2] * ez[1]) ** 2 + (tz[2] * ez[0] - tz[0] * ez[2]) ** 2
-                       + (tz[0] * ez[1] - tz[1] * ez[0]) ** 2)
-        s["estimate/tilt_error_deg"][k, 0] = math.degrees(math.atan2(sz, cz))
-        s["estimate/gyro_bias_body"][k] = bias
-        s["imu/gyro_body"][k] = gyro
-        s["imu/accel_body"][k] = accel
-        s["setpoint/q_world_body"][k] = qd
-        s["setpoint/p_world"][k] = psp
-        s["control/attitude_error_deg"][k, 0] = math.degrees(att.error_angle)
-        s["control/thrust_N"][k, 0] = self.mixer.last.thrust
-        s["control/torque_body_Nm"][k] = tau
-        s["control/saturated"][k, 0] = 1.0 if self.mixer.last.saturated else 0.0
-        s["control/mode"][k, 0] = mode
+        tx, ty, tz = (2.0 * (qx * qz - qw * qy), 2.0 * (qy * qz + qw * qx),
+                      1.0 - 2.0 * (qx * qx + qy * qy))
+        ex, ey, ez = (2.0 * (qex * qez - qew * qey), 2.0 * (qey * qez + qew * qex),
+                      1.0 - 2.0 * (qex * qex + qey * qey))
+        tilt = math.degrees(math.atan2(
+            math.sqrt((ty * ez - tz * ey) ** 2 + (tz * ex - tx * ez) ** 2
+                      + (tx * ey - ty * ex) ** 2), tx * ex + ty * ey + tz * ez))
+        last = self.mixer.last
+        row_out = (qew, qex, qey, qez, err, tilt, *bias, *gyro, *accel, *qd, *psp,
+                   math.degrees(att.error_angle), last.thrust, *tau,
+                   1.0 if last.saturated else 0.0, float(mode))
         if self.controller_name == "euler":
-            s["euler/angles_deg"][k] = [math.degrees(a) for a in att.euler]
-            s["euler/setpoint_deg"][k] = [math.degrees(a) for a in att.euler_d]
+            row_out += (*(math.degrees(a) for a in att.euler),
+                        *(math.degrees(a) for a in att.euler_d))
+        self._buf[k] = row_out
         return ctrl
 
     # ------------------------------------------------------------------ sink protocol

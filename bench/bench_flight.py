@@ -1,0 +1,138 @@
+"""Benchmark: flight controller cost per step, and the demo beside the same run without control.
+
+Measured in the same run, on the bundled quadrotor at its timestep:
+
+- controller cost: one call of the flight policy (IMU read, estimator update, position and
+  attitude controller, mixer, series bookkeeping) on a hovering state, for both attitude
+  controllers and both math backends (``float``: the per-step default; ``project``: the
+  same code on the project's vectorized quaternion functions), against one ``mj_step``;
+- demo: the ``flip`` scenario through :func:`attitude_lab.pipeline.execute` — every check on
+  every step, the scenario's metrics and, if the recorder is available, an .rrd — against
+  the SAME simulation without control: the controls the demo produced, replayed open-loop
+  (``mujoco.rollout`` chunks), with the same checks and recorder.
+
+Run: ``python bench/bench_flight.py [--repeat 3] [--calls 20000] [--no-record]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from attitude_lab.cli import build_parser
+from attitude_lab.flight.scenarios import get_scenario
+from attitude_lab.pipeline import execute, run_info
+from attitude_lab.sim.harness import Simulation
+from attitude_lab.sim.models import load_model
+from attitude_lab.sim.policies import SequencePolicy
+
+
+def _args(extra: list[str]) -> argparse.Namespace:
+    return build_parser().parse_args(["run", "quadrotor", *extra])
+
+
+def controller_cost(calls: int, repeat: int) -> None:
+    model, name = load_model("quadrotor")
+    spec = get_scenario("hover")
+    sim = Simulation(model, name=name, keyframe=spec.keyframe)
+    m, d = sim.model, mujoco.MjData(sim.model)
+    mujoco.mj_resetDataKeyframe(m, d, sim.keyframe)
+    mujoco.mj_step1(m, d)
+    step = mujoco.mj_step
+    d2 = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d2, sim.keyframe)
+    t_step = min(_time(lambda: step(m, d2), calls) for _ in range(repeat))
+    print(f"mj_step (quadrotor, {m.opt.timestep:g} s): {1e6 * t_step:7.2f} us")
+    print(f"{'controller':<11} {'math':<8} {'us/step':>8} {'x mj_step':>10}")
+    for controller in ("quaternion", "euler"):
+        for backend in ("float", "project"):
+            args = _args(["--scenario", "hover", "--controller", controller,
+                          "--flight-math", backend])
+            run = spec.start(sim.info, seed=0, args=args, duration=calls * m.opt.timestep)
+            pol = run.policy
+            pol.reset(sim.info)
+            k = iter(range(10 ** 9))
+            qpos, qvel, sens = d.qpos, d.qvel, d.sensordata
+
+            def call(pol=pol, k=k, qpos=qpos, qvel=qvel, sens=sens):
+                pol(next(k), 0.0, qpos, qvel, sens)
+
+            t = min(_time(call, calls // (10 if backend == "project" else 1))
+                    for _ in range(repeat))
+            print(f"{controller:<11} {backend:<8} {1e6 * t:8.2f} {t / t_step:10.1f}")
+
+
+def _time(fn, n: int) -> float:
+    t0 = time.perf_counter()
+    for _ in range(n):
+        fn()
+    return (time.perf_counter() - t0) / n
+
+
+def demo(repeat: int, record: bool) -> None:
+    spec = get_scenario("flip")
+    model, name = load_model("quadrotor")
+    tmp = Path(tempfile.mkdtemp(prefix="bench_flight_"))
+    out_args = ["--save", str(tmp / "demo.rrd")] if record else ["--no-record"]
+    args = _args(["--scenario", "flip", *out_args])
+    dt = model.opt.timestep
+    n = round(spec.duration / dt)
+
+    def sinks_for(sim, extra):
+        from attitude_lab.record.options import open_sink
+
+        sink = open_sink(args, sim.info, run_info(sim))
+        return [*extra, *([sink] if sink is not None else [])]
+
+    t_demo, t_replay, ctrl = [], [], None
+    for _ in range(repeat):
+        sim = Simulation(model, name=name, keyframe=spec.keyframe)
+        run = spec.start(sim.info, seed=0, args=args)
+        sim.set_policy(run.policy)
+        t0 = time.perf_counter()
+        rep = execute(sim, n, sinks=sinks_for(sim, [run]))
+        t_demo.append(time.perf_counter() - t0)
+        assert rep.passed, "demo checks failed"
+        ctrl = np.array(run.series["control/thrust_N"][:n])   # keep a reference alive
+        # the controls the demo applied, from the captured chunks via the series is not
+        # enough (series hold the commands before clipping); capture them exactly:
+        ctrl = _captured_controls(model, name, spec, args, n)
+        sim2 = Simulation(model, name=name, keyframe=spec.keyframe,
+                          policy=SequencePolicy(ctrl))
+        t0 = time.perf_counter()
+        rep2 = execute(sim2, n, sinks=sinks_for(sim2, []))
+        t_replay.append(time.perf_counter() - t0)
+        assert rep2.passed, "replay checks failed"
+    td, tr = min(t_demo), min(t_replay)
+    what = "checks + metrics + recording" if record else "checks + metrics"
+    print(f"demo (flip, {n} steps, {what}): {td:6.3f} s   "
+          f"without control (same controls replayed open-loop): {tr:6.3f} s   "
+          f"ratio {td / tr:5.2f}")
+
+
+def _captured_controls(model, name, spec, args, n) -> np.ndarray:
+    sim = Simulation(model, name=name, keyframe=spec.keyframe)
+    run = spec.start(sim.info, seed=0, args=args)
+    sim.set_policy(run.policy)
+    rows = [c.ctrl.copy() for c in sim.run(n)]
+    return np.concatenate(rows)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--calls", type=int, default=20000)
+    ap.add_argument("--no-record", action="store_true", help="demo without the recorder")
+    a = ap.parse_args()
+    controller_cost(a.calls, a.repeat)
+    demo(a.repeat, not a.no_record)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
