@@ -115,7 +115,7 @@ def test_transposed_matrix_is_caught_at_the_right_step(monkeypatch):
     report, chunks, _ = _checked("free_body", 2000, keyframe="spin_intermediate")
     c = _failing(report, "matrix_from_quat")
     R = _cat(chunks, "xmat")[:, 1]
-    expected = int(np.argmax(np.abs(R - np.swapaxes(R, -1, -2)).max(axis=(-2, -1))))
+    expected = int(np.argmax(np.linalg.norm(R - np.swapaxes(R, -1, -2), axis=(-2, -1))))
     assert c.step == expected and c.body == "box"
     assert c.time == pytest.approx(_cat(chunks, "time")[expected])
 
@@ -127,8 +127,13 @@ def test_xyzw_order_is_caught_at_the_right_step(monkeypatch):
     c = _failing(report, "quat_from_matrix")
     q = _cat(chunks, "xquat")[:, 1]
     xyzw = q[:, [1, 2, 3, 0]]
-    err = np.minimum(np.abs(xyzw - q).max(axis=1), np.abs(xyzw + q).max(axis=1))
+    err = np.minimum(np.linalg.norm(xyzw - q, axis=1), np.linalg.norm(xyzw + q, axis=1))
     assert c.step == int(np.argmax(err))
+
+
+def _qdist(a, b):
+    """Quaternion distance up to sign (the checks' measure)."""
+    return min(np.linalg.norm(a - b), np.linalg.norm(a + b))
 
 
 def _mju_integrate(q, omega, h):
@@ -153,7 +158,7 @@ def test_world_frame_omega_is_caught_at_the_right_step(monkeypatch):
         dq = _mju_integrate(np.array([1.0, 0, 0, 0]), ws[k], h)
         wrong = np.empty(4)
         mujoco.mju_mulQuat(wrong, dq, qs[k])
-        err[k] = min(np.abs(wrong - right).max(), np.abs(wrong + right).max())
+        err[k] = _qdist(wrong, right)
     assert err[0] < 1e-15            # identical at the start (body = world frame)
     assert c.step == int(np.argmax(err))
 
@@ -169,8 +174,7 @@ def test_missing_half_is_caught_at_the_right_step(monkeypatch):
     h = sim.model.opt.timestep
     qs, ws = _cat(chunks, "qpos")[:, 3:7], _cat(chunks, "qvel_next")[:, 3:6]
     q_next = _cat(chunks, "qpos_next")[:, 3:7]
-    err = [min(np.abs(w - q).max(), np.abs(w + q).max())
-           for w, q in ((_mju_integrate(qs[k], 2 * ws[k], h), q_next[k])
+    err = [_qdist(w, q) for w, q in ((_mju_integrate(qs[k], 2 * ws[k], h), q_next[k])
                         for k in range(len(qs)))]
     assert c.step == int(np.argmax(err))
     assert report.check("matrix_from_quat").passed   # only the propagation is wrong
@@ -193,8 +197,9 @@ def test_reversed_quaternion_product_breaks_forward_kinematics(monkeypatch):
 
 
 def test_wrong_euler_convention_breaks_the_round_trip(monkeypatch):
-    orig = al.matrix_from_euler
-    monkeypatch.setattr(al, "matrix_from_euler",
+    # intrinsic zyx angles recomposed as extrinsic (the SciPy/MuJoCo letter-case trap)
+    orig = al.quat_from_euler
+    monkeypatch.setattr(al, "quat_from_euler",
                         lambda a, seq, *, intrinsic: orig(a, seq, intrinsic=not intrinsic))
     report, _, _ = _checked("gimbal", 300, keyframe="tilted")
     _failing(report, "euler_zyx_roundtrip")

@@ -14,7 +14,9 @@ For body ``b`` with parent ``p`` (conventions: docs/conventions.md)::
       hinge:  same as ball with q = axis_angle(jnt_axis, qpos - qpos0)
       slide:  p_world_b += R_world_b jnt_axis (qpos - qpos0)
 
-Sites: ``T_world_site = T_world_body @ T_body_site`` (homogeneous transforms).
+Sites: ``T_world_site = T_world_body @ T_body_site`` (:func:`site_blocks` evaluates its
+rotation and translation parts as one matrix product per body; :func:`site_transforms` gives
+the 4x4 matrices).
 
 Every math call goes through the ``attitude_lab`` module object (``al.quat_multiply`` ...),
 so a test can replace one function and watch the checks catch it.
@@ -70,10 +72,14 @@ def forward_kinematics(info: ModelInfo, qpos: np.ndarray) -> tuple[np.ndarray, n
     q_world[:, 0, 0] = 1.0
     for b in range(1, nb):
         par = int(info.body_parentid[b])
-        q_par, p_par = q_world[:, par], p_world[:, par]
-        q_b = al.quat_multiply(q_par, info.body_quat[b])
-        p_b = p_par + al.quat_rotate(q_par, info.body_pos[b])
         ja, jn = int(info.body_jntadr[b]), int(info.body_jntnum[b])
+        if jn and int(info.jnt_type[ja]) == JOINT_FREE:
+            # a free joint sets the pose outright (the parent and body_pos/quat drop out)
+            q_b, p_b = q_world[:, 0], p_world[:, 0]
+        else:
+            q_par, p_par = q_world[:, par], p_world[:, par]
+            q_b = al.quat_multiply(q_par, info.body_quat[b])
+            p_b = p_par + al.quat_rotate(q_par, info.body_pos[b])
         for j in range(ja, ja + jn) if ja >= 0 else ():
             a = int(info.jnt_qposadr[j])
             t = int(info.jnt_type[j])
@@ -82,7 +88,8 @@ def forward_kinematics(info: ModelInfo, qpos: np.ndarray) -> tuple[np.ndarray, n
                 q_b = al.quat_normalize(qpos[:, a + 3:a + 7])
                 continue
             jpos = info.jnt_pos[j]
-            anchor = p_b + al.quat_rotate(q_b, jpos)
+            off_center = bool(np.any(jpos != 0))
+            anchor = p_b + al.quat_rotate(q_b, jpos) if off_center else p_b
             if t == JOINT_SLIDE:
                 axis_world = al.quat_rotate(q_b, info.jnt_axis[j])
                 p_b = p_b + axis_world * (qpos[:, a] - qpos0[a])[:, None]
@@ -94,10 +101,43 @@ def forward_kinematics(info: ModelInfo, qpos: np.ndarray) -> tuple[np.ndarray, n
             else:
                 raise ValueError(f"joint {info.jnt_names[j]!r} has unknown type {t}")
             q_b = al.quat_multiply(q_b, q_joint)
-            p_b = anchor - al.quat_rotate(q_b, jpos)
+            p_b = anchor - al.quat_rotate(q_b, jpos) if off_center else anchor
         q_world[:, b] = al.quat_normalize(q_b)
         p_world[:, b] = p_b
     return p_world, q_world
+
+
+def site_blocks(info: ModelInfo, p_world_body: np.ndarray, q_world_body: np.ndarray):
+    """Site poses body by body, in a layout made for speed.
+
+    ``T_world_site = T_world_body @ T_body_site``: rotation part
+    ``R_world_site = R_world_body R_body_site``, translation part
+    ``p_world_site = R_world_body p_body_site + p_world_body``. For the ``m`` sites of one
+    body both are single matrix products over all steps, ``(n·3, 3) @ (3, m·3)`` and
+    ``(n·3, 3) @ (3, m)``, instead of one small product per site and step.
+
+    Yields
+    ------
+    sites : (m,) int array
+        Site indices on this body.
+    p_world_site : (n, 3, m) array
+        ``p_world_site[k, i, s]``: component i of site ``sites[s]``'s position at step k.
+    R_world_site : (n, 3, m, 3) array
+        ``R_world_site[k, i, s, j]``: element (i, j) of site ``sites[s]``'s rotation.
+    """
+    n = p_world_body.shape[0]
+    bid = np.asarray(info.site_bodyid, dtype=np.int64)
+    R_body_site = al.matrix_from_quat(info.site_quat)            # (nsite, 3, 3)
+    for b in np.unique(bid):
+        sites = np.flatnonzero(bid == b)
+        m = sites.size
+        R_world_body = al.matrix_from_quat(q_world_body[:, b]).reshape(n * 3, 3)
+        # rows j, columns (s, k): R_body_site[s, j, k]
+        M = np.ascontiguousarray(R_body_site[sites].transpose(1, 0, 2)).reshape(3, m * 3)
+        R = (R_world_body @ M).reshape(n, 3, m, 3)
+        P = (R_world_body @ np.ascontiguousarray(info.site_pos[sites].T)).reshape(n, 3, m)
+        P += p_world_body[:, b, :, None]
+        yield sites, P, R
 
 
 def site_poses(info: ModelInfo, p_world_body: np.ndarray,
@@ -118,11 +158,19 @@ def site_poses(info: ModelInfo, p_world_body: np.ndarray,
         MuJoCo ``site_xmat`` (columns = site axes in world coordinates).
     """
     n = p_world_body.shape[0]
-    ns = info.nsite
-    if ns == 0:
-        return np.zeros((n, 0, 3)), np.zeros((n, 0, 3, 3))
+    p_out = np.empty((n, info.nsite, 3))
+    R_out = np.empty((n, info.nsite, 3, 3))
+    for sites, P, R in site_blocks(info, p_world_body, q_world_body):
+        p_out[:, sites] = P.transpose(0, 2, 1)
+        R_out[:, sites] = R.transpose(0, 2, 1, 3)
+    return p_out, R_out
+
+
+def site_transforms(info: ModelInfo, p_world_body: np.ndarray,
+                    q_world_body: np.ndarray) -> np.ndarray:
+    """``T_world_site = T_world_body @ T_body_site`` as (n, nsite, 4, 4) homogeneous
+    transforms (the same poses as :func:`site_poses`, for labs and recordings)."""
     bid = np.asarray(info.site_bodyid, dtype=np.int64)
     T_world_body = al.transform_from_quat(q_world_body[:, bid], p_world_body[:, bid])
     T_body_site = al.transform_from_quat(info.site_quat, info.site_pos)   # (nsite, 4, 4)
-    T_world_site = T_world_body @ T_body_site
-    return T_world_site[..., :3, 3], T_world_site[..., :3, :3]
+    return T_world_body @ T_body_site

@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 
 import attitude_lab as al
-from attitude_lab.checks.kinematics import forward_kinematics, site_poses
+from attitude_lab.checks.kinematics import forward_kinematics, site_blocks
 from attitude_lab.checks.report import ChunkCheck
 from attitude_lab.checks.tolerances import (
     DRIFT_FIRST_ORDER_TOL,
@@ -51,15 +51,23 @@ EXPONENTIAL_INTEGRATORS = ("euler", "implicit", "implicitfast")
 
 # ------------------------------------------------------------------------- error measures
 def quat_error(q: np.ndarray, q_ref: np.ndarray) -> np.ndarray:
-    """Max abs component difference up to sign: ``min(|q - q_ref|, |q + q_ref|)``, (...)."""
-    d_minus = np.abs(q - q_ref).max(axis=-1)
-    d_plus = np.abs(q + q_ref).max(axis=-1)
-    return np.minimum(d_minus, d_plus)
+    """Distance up to sign, ``min(‖q − q_ref‖, ‖q + q_ref‖)`` (Euclidean), (..., 4) -> (...).
+
+    For unit quaternions ≈ half the rotation angle between them (radians)."""
+    sign = np.where(np.einsum("...i,...i->...", q, q_ref) < 0, -1.0, 1.0)
+    d = q - sign[..., None] * q_ref
+    return np.sqrt(np.einsum("...i,...i->...", d, d))
 
 
 def matrix_error(R: np.ndarray, R_ref: np.ndarray) -> np.ndarray:
-    """Max abs element difference of (..., 3, 3) matrices -> (...)."""
-    return np.abs(R - R_ref).max(axis=(-2, -1))
+    """Frobenius norm of the difference of (..., 3, 3) matrices -> (...)."""
+    d = np.subtract(R, R_ref)
+    return np.sqrt(np.einsum("...ij,...ij->...", d, d))
+
+
+def _norm3(v: np.ndarray) -> np.ndarray:
+    """Euclidean norm over the last axis of (..., 3) (cheaper than np.linalg.norm)."""
+    return np.sqrt(np.einsum("...i,...i->...", v, v))
 
 
 def _worst(err: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -67,6 +75,12 @@ def _worst(err: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     n = err.shape[0]
     if err.shape[1] == 0:
         return np.full(n, np.nan), np.full(n, -1, dtype=np.int64)
+    if err.shape[1] == 1:
+        worst = err[:, 0].copy()
+        return worst, np.where(np.isnan(worst), -1, 0).astype(np.int64)
+    if not np.isnan(err).any():
+        idx = np.argmax(err, axis=1)
+        return np.take_along_axis(err, idx[:, None], axis=1)[:, 0], idx.astype(np.int64)
     valid = ~np.isnan(err)
     filled = np.where(valid, err, -np.inf)
     idx = np.argmax(filled, axis=1)
@@ -107,10 +121,10 @@ def check_quat_matrix(info: ModelInfo, chunk: Chunk, tol: dict | None = None,
     R = al.matrix_from_quat(xquat)
     q = al.quat_from_matrix(xmat)
     return [
-        _result("matrix_from_quat", "matrix_from_quat(xquat) vs MuJoCo xmat, max abs element",
+        _result("matrix_from_quat", "matrix_from_quat(xquat) vs MuJoCo xmat, Frobenius norm",
                 tolerance("matrix_from_quat", tol), matrix_error(R, xmat), items),
-        _result("quat_from_matrix", "quat_from_matrix(xmat) vs MuJoCo ±xquat, max abs "
-                "component", tolerance("quat_from_matrix", tol), quat_error(q, xquat), items),
+        _result("quat_from_matrix", "quat_from_matrix(xmat) vs MuJoCo ±xquat, "
+                "Euclidean norm", tolerance("quat_from_matrix", tol), quat_error(q, xquat), items),
     ]
 
 
@@ -124,14 +138,14 @@ def check_forward_kinematics(info: ModelInfo, chunk: Chunk, tol: dict | None = N
     """
     p_body, q_body = forward_kinematics(info, chunk.qpos)
     items = _body_items(info)
-    pos_err = np.linalg.norm(p_body[:, 1:] - chunk.xpos[:, 1:], axis=-1)
-    rot_err = np.maximum(quat_error(q_body[:, 1:], chunk.xquat[:, 1:]),
-                         matrix_error(al.matrix_from_quat(q_body[:, 1:]), chunk.xmat[:, 1:]))
+    pos_err = _norm3(p_body[:, 1:] - chunk.xpos[:, 1:])
+    # the quaternion is compared; check (a) ties MuJoCo's xmat to its xquat every step
+    rot_err = quat_error(q_body[:, 1:], chunk.xquat[:, 1:])
     out = [
         _result("fk_body_pos", "forward kinematics from qpos vs MuJoCo xpos (every body)",
                 tolerance("fk_body_pos", tol), pos_err, items, "m"),
-        _result("fk_body_rot", "forward kinematics from qpos vs MuJoCo xquat/xmat "
-                "(every body), max abs element", tolerance("fk_body_rot", tol), rot_err, items),
+        _result("fk_body_rot", "forward kinematics from qpos vs MuJoCo ±xquat (every body), "
+                "Euclidean norm", tolerance("fk_body_rot", tol), rot_err, items),
     ]
     n = len(chunk)
     if info.nsite == 0:
@@ -141,15 +155,20 @@ def check_forward_kinematics(info: ModelInfo, chunk: Chunk, tol: dict | None = N
                 _not_applicable("fk_site_rot", "T_world_body @ T_body_site vs site_xmat",
                                 tolerance("fk_site_rot", tol), n, "the model has no sites")]
         return out
-    p_site, R_site = site_poses(info, p_body, q_body)
+    site_pos_err = np.empty((n, info.nsite))
+    site_rot_err = np.empty((n, info.nsite))
+    for sites, P, R in site_blocks(info, p_body, q_body):
+        # P[k, i, s], R[k, i, s, j] (see site_blocks): compare in that layout
+        dp = P - chunk.site_xpos[:, sites].transpose(0, 2, 1)
+        site_pos_err[:, sites] = np.sqrt(np.einsum("kis,kis->ks", dp, dp))
+        dR = R - chunk.site_xmat[:, sites].transpose(0, 2, 1, 3)
+        site_rot_err[:, sites] = np.sqrt(np.einsum("kisj,kisj->ks", dR, dR))
     sitems = list(info.site_names)
     out += [
         _result("fk_site_pos", "T_world_body @ T_body_site vs MuJoCo site_xpos (every site)",
-                tolerance("fk_site_pos", tol),
-                np.linalg.norm(p_site - chunk.site_xpos, axis=-1), sitems, "m"),
+                tolerance("fk_site_pos", tol), site_pos_err, sitems, "m"),
         _result("fk_site_rot", "T_world_body @ T_body_site vs MuJoCo site_xmat (every site), "
-                "max abs element", tolerance("fk_site_rot", tol),
-                matrix_error(R_site, chunk.site_xmat), sitems),
+                "Frobenius norm", tolerance("fk_site_rot", tol), site_rot_err, sitems),
     ]
     return out
 
@@ -207,25 +226,24 @@ def check_euler_roundtrip(info: ModelInfo, chunk: Chunk, tol: dict | None = None
                           context: dict | None = None) -> list[ChunkCheck]:
     """(d) ZYX (intrinsic: yaw, pitch, roll) Euler round trip of every body's orientation.
 
-    ``xmat -> euler_from_matrix -> matrix_from_euler`` and ``xquat -> euler_from_quat ->
-    quat_from_euler`` (up to sign), worse of the two. Body-steps whose pitch is within
+    ``xquat -> euler_from_quat -> quat_from_euler`` against ``±xquat`` (MuJoCo's xquat, which
+    check (a) ties to its xmat; ``euler_from_matrix``/``matrix_from_euler`` are the same
+    decomposition and are tested in the math's own tests). Body-steps whose pitch is within
     ``GIMBAL_NEAR_RAD`` of ±π/2 (or that the math flags as locked) are counted
     (``gimbal_lock_steps``, ``step_flags["gimbal_lock"]``) and reported separately as
     ``euler_zyx_near_lock`` (informational), not failed.
     """
-    xquat, xmat = chunk.xquat[:, 1:], chunk.xmat[:, 1:]
+    xquat = chunk.xquat[:, 1:]
     items = _body_items(info)
-    ang_m, lock_m = al.euler_from_matrix(xmat, "zyx", intrinsic=True, return_lock=True)
-    R_back = al.matrix_from_euler(ang_m, "zyx", intrinsic=True)
-    ang_q, lock_q = al.euler_from_quat(xquat, "zyx", intrinsic=True, return_lock=True)
-    q_back = al.quat_from_euler(ang_q, "zyx", intrinsic=True)
-    err = np.maximum(matrix_error(R_back, xmat), quat_error(q_back, xquat))
-    near = (np.abs(np.abs(ang_m[..., 1]) - np.pi / 2) < GIMBAL_NEAR_RAD) | lock_m | lock_q
+    angles, lock = al.euler_from_quat(xquat, "zyx", intrinsic=True, return_lock=True)
+    q_back = al.quat_from_euler(angles, "zyx", intrinsic=True)
+    err = quat_error(q_back, xquat)
+    near = (np.abs(np.abs(angles[..., 1]) - np.pi / 2) < GIMBAL_NEAR_RAD) | lock
     step_lock = near.any(axis=1) if near.shape[1] else np.zeros(len(chunk), dtype=bool)
     counted = {"gimbal_lock_steps": int(step_lock.sum())}
     return [
-        _result("euler_zyx_roundtrip", "rotation -> ZYX Euler (intrinsic) -> rotation vs "
-                "MuJoCo xmat/xquat, away from gimbal lock", tolerance("euler_zyx_roundtrip",
+        _result("euler_zyx_roundtrip", "xquat -> ZYX Euler (intrinsic) -> quaternion vs "
+                "MuJoCo ±xquat, away from gimbal lock", tolerance("euler_zyx_roundtrip",
                                                                        tol),
                 np.where(near, np.nan, err), items, counted=counted,
                 step_flags={"gimbal_lock": step_lock}),

@@ -1,6 +1,7 @@
 """Tolerances of the per-step checks, with the reason for each value.
 
-All errors are in float64. MuJoCo and attitude-lab evaluate the same closed-form expressions in
+All errors are norms of differences (Euclidean for vectors and quaternions, Frobenius for
+matrices) in float64. MuJoCo and attitude-lab evaluate the same closed-form expressions in
 a different order, so agreement is a few units in the last place (~1e-16 relative) per
 operation. Every tolerance below leaves orders of magnitude of headroom over that, while any
 convention mistake the checks exist to catch (transposed matrix, (x, y, z, w) order,
@@ -12,11 +13,12 @@ Override any of them by name: ``run_all(info, chunk, tolerances={"fk_body_pos": 
 
 from __future__ import annotations
 
-#: (a) ``matrix_from_quat(xquat)`` vs ``xmat``: max abs element difference. Both sides are
+#: (a) ``matrix_from_quat(xquat)`` vs ``xmat``: Frobenius norm of the difference. Both sides are
 #: the same degree-2 polynomial of a unit quaternion: measured ~2e-16.
 QUAT_TO_MATRIX_TOL = 1e-12
 
-#: (a) ``quat_from_matrix(xmat)`` vs ``±xquat``: max abs component difference (up to sign).
+#: (a) ``quat_from_matrix(xmat)`` vs ``±xquat``: Euclidean norm of the difference (up to
+#: sign).
 #: The branch-wise square-root extraction loses at most a few ulp; measured ~4e-16.
 MATRIX_TO_QUAT_TOL = 1e-12
 
@@ -26,8 +28,9 @@ MATRIX_TO_QUAT_TOL = 1e-12
 #: body by the size of its offset from its parent (millimetres to metres).
 FK_POS_TOL = 1e-9
 
-#: (b) Forward kinematics: orientations (max abs element of the rotation-matrix difference and
-#: the quaternion difference up to sign). Quaternion products accumulate ~1e-16 per level.
+#: (b) Forward kinematics: orientations (bodies: norm of the quaternion difference up to
+#: sign; sites: Frobenius norm of the rotation-matrix difference). Quaternion products
+#: accumulate ~1e-16 per level.
 FK_ROT_TOL = 1e-10
 
 #: (c) Orientation propagation, ``quat_integrate(q_k, ω_{k+1}, dt)`` vs MuJoCo's ``q_{k+1}``
@@ -40,8 +43,8 @@ PROPAGATION_TOL = 1e-12
 #: mismatch O(dt³·|ω|·|dω/dt|) is expected. Reported (informational), never failed.
 PROPAGATION_RK4_TOL = 1e-6
 
-#: (d) ZYX Euler round trip (matrix -> angles -> matrix, and quaternion -> angles ->
-#: quaternion): max abs element difference. atan2-based extraction reproduces the rotation
+#: (d) ZYX Euler round trip (quaternion -> angles -> quaternion, up to sign): norm of the
+#: difference. atan2-based extraction reproduces the rotation
 #: to ~1e-15 away from gimbal lock; near lock the angles are ill-conditioned (not the
 #: rotation), those steps are counted, not failed.
 EULER_ROUNDTRIP_TOL = 1e-10

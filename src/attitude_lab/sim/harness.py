@@ -3,9 +3,10 @@
 How the capture works
 ---------------------
 The harness compiles a *capture copy* of the model: the same MJCF (from its
-:class:`mujoco.MjSpec`) plus frame sensors appended after the user's sensors — ``framepos``,
-``framequat`` and ``framexaxis/yaxis/zaxis`` of every body (``objtype="xbody"``, the body
-frame, not the inertial frame) and ``framepos`` + axes of every site. Those sensors copy
+:class:`mujoco.MjSpec`) plus frame sensors appended after the user's sensors — ``framepos``
+and ``framequat`` of every body (``objtype="xbody"``, the body frame, not the inertial frame),
+``framexaxis/yaxis/zaxis`` of the world frame relative to every body (the rows of ``xmat``)
+and ``framepos`` + the same rows for every site. Those sensors copy
 MuJoCo's own ``xpos``, ``xquat``, ``xmat``, ``site_xpos`` and ``site_xmat`` bit for bit, so
 one ``sensordata`` row holds the whole kinematic state. The user's sensors keep their
 columns (``sensordata[:, :nsensordata]``); the physics is identical (sensors do not act on
@@ -302,13 +303,24 @@ class _Job:
 
 
 class _Buffers:
-    """One slot of the ring: state rows 0..n (row 0 = initial), sensors and controls."""
+    """One slot of the ring: MuJoCo's output (state rows 0..n, row 0 = initial; sensors;
+    controls) and the contiguous per-field arrays the chunk hands out (NumPy is several
+    times faster on contiguous (n, k, 4) arrays than on strided views of (n, 3..9) blocks)."""
 
-    def __init__(self, chunk_size: int, nstate: int, nsens: int, nu: int) -> None:
-        self.state = np.empty((chunk_size + 1, nstate))
-        self.sens = np.empty((chunk_size, max(nsens, 1)))
-        self.ctrl = np.zeros((chunk_size, nu))
-        self.step = np.empty(chunk_size, dtype=np.int64)
+    def __init__(self, chunk_size: int, nstate: int, nsens: int, model: mujoco.MjModel,
+                 nus: int) -> None:
+        c, nq, nv, nb, ns = chunk_size, model.nq, model.nv, model.nbody, model.nsite
+        self.state = np.empty((c + 1, nstate))
+        self.sens = np.empty((c, max(nsens, 1)))
+        self.ctrl = np.zeros((c, model.nu))
+        self.step = np.empty(c, dtype=np.int64)
+        self.time = np.empty(c)
+        self.qpos, self.qpos_next = np.empty((c, nq)), np.empty((c, nq))
+        self.qvel, self.qvel_next = np.empty((c, nv)), np.empty((c, nv))
+        self.sensordata = np.empty((c, nus))
+        self.xpos, self.xquat = np.empty((c, nb, 3)), np.empty((c, nb, 4))
+        self.xmat = np.empty((c, nb, 3, 3))
+        self.site_xpos, self.site_xmat = np.empty((c, ns, 3)), np.empty((c, ns, 3, 3))
 
 
 class Simulation:
@@ -398,7 +410,7 @@ class Simulation:
         self._build_capture(spec)
         self.mode = "rollout" if is_open_loop(self.policy) else "loop"
         self._ring = [_Buffers(self.chunk_size, self._nstate, int(self._cm.nsensordata),
-                               m.nu) for _ in range(self.n_buffers)]
+                               m, self._nus) for _ in range(self.n_buffers)]
         self._slot = 0
 
     def set_policy(self, policy: Any) -> None:
@@ -458,23 +470,28 @@ class Simulation:
                 cs.sites[s].name = site_names[s]
         k = 0
 
-        def add(t, ot, obj):
+        def add(t, ot, obj, rt=None, ref=None):
             nonlocal k
-            cs.add_sensor(type=t, objtype=ot, objname=obj, name=f"{_CAPTURE_PREFIX}{k}")
+            kw = {} if rt is None else {"reftype": rt, "refname": ref}
+            cs.add_sensor(type=t, objtype=ot, objname=obj, name=f"{_CAPTURE_PREFIX}{k}", **kw)
             k += 1
 
         for b in range(m.nbody):
             add(S.mjSENS_FRAMEPOS, O.mjOBJ_XBODY, body_names[b])
         for b in range(m.nbody):
             add(S.mjSENS_FRAMEQUAT, O.mjOBJ_XBODY, body_names[b])
+        # Rows of xmat: the world's x/y/z axes expressed in the body frame, R_world_bodyᵀ e_i
+        # (MuJoCo multiplies by exact 0s and 1s: bit-identical to xmat's rows, and row-major
+        # like data.xmat, so no transpose is needed).
+        axes = (S.mjSENS_FRAMEXAXIS, S.mjSENS_FRAMEYAXIS, S.mjSENS_FRAMEZAXIS)
         for b in range(m.nbody):
-            for t in (S.mjSENS_FRAMEXAXIS, S.mjSENS_FRAMEYAXIS, S.mjSENS_FRAMEZAXIS):
-                add(t, O.mjOBJ_XBODY, body_names[b])
+            for t in axes:
+                add(t, O.mjOBJ_XBODY, body_names[0], O.mjOBJ_XBODY, body_names[b])
         for s in range(m.nsite):
             add(S.mjSENS_FRAMEPOS, O.mjOBJ_SITE, site_names[s])
         for s in range(m.nsite):
-            for t in (S.mjSENS_FRAMEXAXIS, S.mjSENS_FRAMEYAXIS, S.mjSENS_FRAMEZAXIS):
-                add(t, O.mjOBJ_SITE, site_names[s])
+            for t in axes:
+                add(t, O.mjOBJ_XBODY, body_names[0], O.mjOBJ_SITE, site_names[s])
         try:
             cm = cs.compile()
         except (ValueError, RuntimeError) as e:
@@ -560,24 +577,26 @@ class Simulation:
         return n
 
     def _chunk(self, buf: _Buffers, start: int, n: int) -> Chunk:
-        buf.step[:n] = np.arange(start, start + n)
+        """Copy MuJoCo's output rows into the slot's contiguous fields; a Chunk of views."""
         nq, nv, nb, ns = self.model.nq, self.model.nv, self.model.nbody, self.model.nsite
         st, sens = buf.state, buf.sens
-        return Chunk(
-            step=buf.step[:n],
-            time=st[:n, 0],
-            qpos=st[:n, 1:1 + nq],
-            qvel=st[:n, 1 + nq:1 + nq + nv],
-            ctrl=buf.ctrl[:n],
-            sensordata=sens[:n, :self._nus],
-            xpos=sens[:n, self._sl_xpos].reshape(n, nb, 3),
-            xquat=sens[:n, self._sl_xquat].reshape(n, nb, 4),
-            xmat=sens[:n, self._sl_xmat].reshape(n, nb, 3, 3).transpose(0, 1, 3, 2),
-            site_xpos=sens[:n, self._sl_spos].reshape(n, ns, 3),
-            site_xmat=sens[:n, self._sl_smat].reshape(n, ns, 3, 3).transpose(0, 1, 3, 2),
-            qpos_next=st[1:n + 1, 1:1 + nq],
-            qvel_next=st[1:n + 1, 1 + nq:1 + nq + nv],
-        )
+        buf.step[:n] = np.arange(start, start + n)
+        buf.time[:n] = st[:n, 0]
+        buf.qpos[:n] = st[:n, 1:1 + nq]
+        buf.qvel[:n] = st[:n, 1 + nq:1 + nq + nv]
+        buf.qpos_next[:n] = st[1:n + 1, 1:1 + nq]
+        buf.qvel_next[:n] = st[1:n + 1, 1 + nq:1 + nq + nv]
+        buf.sensordata[:n] = sens[:n, :self._nus]
+        buf.xpos[:n] = sens[:n, self._sl_xpos].reshape(n, nb, 3)
+        buf.xquat[:n] = sens[:n, self._sl_xquat].reshape(n, nb, 4)
+        buf.xmat[:n] = sens[:n, self._sl_xmat].reshape(n, nb, 3, 3)
+        buf.site_xpos[:n] = sens[:n, self._sl_spos].reshape(n, ns, 3)
+        buf.site_xmat[:n] = sens[:n, self._sl_smat].reshape(n, ns, 3, 3)
+        return Chunk(step=buf.step[:n], time=buf.time[:n], qpos=buf.qpos[:n],
+                     qvel=buf.qvel[:n], ctrl=buf.ctrl[:n], sensordata=buf.sensordata[:n],
+                     xpos=buf.xpos[:n], xquat=buf.xquat[:n], xmat=buf.xmat[:n],
+                     site_xpos=buf.site_xpos[:n], site_xmat=buf.site_xmat[:n],
+                     qpos_next=buf.qpos_next[:n], qvel_next=buf.qvel_next[:n])
 
     def _first_bad(self, buf: _Buffers, n: int) -> int | None:
         """Index of the first row whose step produced a non-finite state or sensor value."""

@@ -1,0 +1,143 @@
+"""Benchmark: checked capture against the bare ``mj_step`` loop, and memory of a long run.
+
+Measured in the same run, on the same model, integrator and timestep:
+
+- bare: ``for _ in range(N): mujoco.mj_step(model, data)`` — MuJoCo alone, nothing kept;
+- checked: :func:`attitude_lab.pipeline.execute` — every body's and site's pose captured at
+  every step (frame sensors through ``mujoco.rollout``, simulated in a thread while the
+  previous chunk is checked) and every check (a–e) run on every step;
+- feedback: the same with a per-step Python policy (the ``mj_step1``/``mj_step2`` loop a
+  flight controller needs), for information.
+
+Goal (issue 3): checked free body, 100,000 steps, at most 1.5x the bare loop.
+Peak memory: a 10,000,000-step checked run in a fresh process; its peak RSS minus the RSS
+before simulating must not depend on the run length (compared with a 100x shorter run).
+
+Run: ``python bench/bench_sim.py [--steps 100000] [--repeat 3] [--long-steps 10000000]
+[--strict]``; ``--long-steps 0`` skips the memory measurement.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+
+import mujoco
+import numpy as np
+
+from attitude_lab.pipeline import execute
+from attitude_lab.sim.harness import Simulation
+from attitude_lab.sim.models import load_model
+
+TARGET_RATIO = 1.5
+CASES = (("free_body", "spin_intermediate"), ("quadrotor", "hover"))
+
+
+class _Feedback:
+    """A per-step policy returning the keyframe controls (forces the Python step loop)."""
+
+    def __init__(self, ctrl: np.ndarray) -> None:
+        self.ctrl = ctrl
+
+    def __call__(self, step, time, qpos, qvel, sensordata):
+        return self.ctrl
+
+
+def bare(model: mujoco.MjModel, key: int, n: int) -> float:
+    d = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, d, key)
+    step = mujoco.mj_step
+    t0 = time.perf_counter()
+    for _ in range(n):
+        step(model, d)
+    return time.perf_counter() - t0
+
+
+def checked(model: mujoco.MjModel, name: str, key: str, n: int,
+            feedback: bool = False) -> tuple[float, bool]:
+    sim = Simulation(model, name=name, keyframe=key)
+    if feedback:
+        sim.set_policy(_Feedback(sim.data.ctrl.copy()))
+    t0 = time.perf_counter()
+    report = execute(sim, n)
+    return time.perf_counter() - t0, report.passed
+
+
+def _child_memory(n: int) -> None:
+    """In a fresh process: RSS before and peak after a checked n-step free-body run."""
+    import resource
+
+    model, name = load_model("free_body")
+    sim = Simulation(model, name=name, keyframe="spin_intermediate")
+    execute(sim, 1000)   # warm up: buffers, imports, first chunk
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    t0 = time.perf_counter()
+    report = execute(sim, n)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    print(json.dumps({"steps": n, "rss_before_kb": before, "rss_peak_kb": after,
+                      "wall_s": wall, "passed": report.passed}))
+
+
+def memory(n: int) -> dict:
+    p = subprocess.run([sys.executable, __file__, "--child-memory", str(n)],
+                       capture_output=True, text=True, check=True)
+    return json.loads(p.stdout.strip().splitlines()[-1])
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=100_000)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--long-steps", type=int, default=10_000_000)
+    ap.add_argument("--strict", action="store_true",
+                    help="exit 1 when the free-body ratio is above the target")
+    ap.add_argument("--child-memory", type=int, default=0, help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.child_memory:
+        _child_memory(args.child_memory)
+        return 0
+
+    n = args.steps
+    print(f"bench_sim: {n} steps, best of {args.repeat}")
+    print(f"{'model':<10} {'bare':>8} {'checked':>8} {'ratio':>6} {'bare/s':>10} "
+          f"{'checked/s':>10} {'feedback/s':>10} {'ratio':>6}  checks")
+    ok = True
+    for name, key in CASES:
+        model, _ = load_model(name)
+        sim_model = Simulation(model, name=name, keyframe=key).model   # same options
+        k = [model.key(i).name for i in range(model.nkey)].index(key)
+        tb = min(bare(sim_model, k, n) for _ in range(args.repeat))
+        runs = [checked(model, name, key, n) for _ in range(args.repeat)]
+        tc = min(t for t, _ in runs)
+        passed = all(p for _, p in runs)
+        tf, _ = min(checked(model, name, key, n, feedback=True) for _ in range(args.repeat))
+        ratio = tc / tb
+        if name == "free_body":
+            ok = ratio <= TARGET_RATIO
+        print(f"{name:<10} {tb:>7.3f}s {tc:>7.3f}s {ratio:>6.2f} {n / tb:>10,.0f} "
+              f"{n / tc:>10,.0f} {n / tf:>10,.0f} {tf / tb:>6.2f}  "
+              f"{'passed' if passed else 'FAILED'}")
+    print(f"target: checked free body <= {TARGET_RATIO}x bare -> {'met' if ok else 'NOT met'}")
+
+    if args.long_steps:
+        short = memory(max(args.long_steps // 100, 10_000))
+        long = memory(args.long_steps)
+        for r in (short, long):
+            grow = (r["rss_peak_kb"] - r["rss_before_kb"]) / 1024
+            print(f"memory: {r['steps']:>11,} steps checked in {r['wall_s']:6.1f} s "
+                  f"({r['steps'] / r['wall_s']:,.0f} steps/s): peak RSS "
+                  f"{r['rss_peak_kb'] / 1024:.1f} MB, growth during the run {grow:.1f} MB")
+        bounded = (long["rss_peak_kb"] - long["rss_before_kb"]) <= \
+            (short["rss_peak_kb"] - short["rss_before_kb"]) + 16 * 1024
+        print(f"memory bounded by the chunk size (growth within 16 MB of a 100x shorter "
+              f"run): {'yes' if bounded else 'NO'}")
+        ok = ok and bounded
+    return 0 if ok or not args.strict else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
