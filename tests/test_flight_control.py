@@ -177,11 +177,19 @@ def test_quaternion_controller_completes_both_flips():
     assert m["flip_roll_wraps"] >= 1
 
 
-def test_euler_controller_fails_the_pitch_flip():
+def test_euler_controller_fails_both_flips():
+    """Commanded the textbook way (angle set-points, differences of angles)."""
     _, m = fly("flip", controller="euler")
-    assert not m["flips_completed"] and not m["flip_pitch_completed"]
+    assert not m["flips_completed"]
+    for ax in ("pitch", "roll"):
+        assert not m[f"flip_{ax}_completed"]
+        assert m[f"flip_{ax}_tracking_error_max_deg"] > 90.0
+    # past ±180° of roll the error jumps by 360°: it turns back and chases the set-point
+    assert abs(m["flip_roll_rotation_deg"] - 360.0) > 180.0
+    # wrapping every angle error repairs the roll wrap, not gimbal lock
+    _, m = fly("flip", controller="euler", euler_wrap="all")
+    assert m["flip_roll_completed"] and not m["flip_pitch_completed"]
     assert m["flip_pitch_tracking_error_max_deg"] > 90.0
-    assert abs(m["flip_pitch_rotation_deg"] - 360.0) > 45.0
 
 
 def test_flight_with_the_project_math_backend_is_the_same_flight():

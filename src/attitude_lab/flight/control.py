@@ -110,8 +110,9 @@ class QuaternionAttitudeController:
         self.error_angle = 0.0  # rad, of the last call
 
     def torque(self, q: Any, omega: Any, q_d: Any, omega_d: Any = (0.0, 0.0, 0.0),
-               alpha_d: Any = (0.0, 0.0, 0.0)) -> tuple[float, float, float]:
-        """Body torque (N·m) driving ``q_world_body`` to ``q_d``.
+               alpha_d: Any = (0.0, 0.0, 0.0), euler_d: Any = None
+               ) -> tuple[float, float, float]:
+        """Body torque (N·m) driving ``q_world_body`` to ``q_d`` (``euler_d`` is ignored).
 
         Parameters
         ----------
@@ -162,7 +163,11 @@ class EulerAttitudeController:
       turns the vehicle back the long way. Only the yaw error is wrapped (``wrap="yaw"``, the
       textbook heading controller); ``wrap="all"`` wraps all three for comparison.
 
-    Same call signature as :class:`QuaternionAttitudeController`.
+    - when commanded with Euler set-points the textbook way (``euler_d``: a flip is an
+      angle going from 0 to 360°), the measured angles live in (−180°, 180°] and
+      [−90°, 90°]: past 90° of pitch or 180° of roll the differences are meaningless.
+
+    Same call signature as :class:`QuaternionAttitudeController`, plus ``euler_d``.
     """
 
     name = "euler"
@@ -195,11 +200,23 @@ class EulerAttitudeController:
         return (a / ct, cp * w[1] - sp * w[2], w[0] + st * a / ct)
 
     def torque(self, q: Any, omega: Any, q_d: Any, omega_d: Any = (0.0, 0.0, 0.0),
-               alpha_d: Any = (0.0, 0.0, 0.0)) -> tuple[float, float, float]:
-        """Body torque (N·m); see :meth:`QuaternionAttitudeController.torque`."""
+               alpha_d: Any = (0.0, 0.0, 0.0), euler_d: Any = None
+               ) -> tuple[float, float, float]:
+        """Body torque (N·m); see :meth:`QuaternionAttitudeController.torque`.
+
+        ``euler_d`` (optional, 9 floats): the set-point as the textbook controller is
+        commanded — angles (ψ_d, θ_d, φ_d), their rates and accelerations, unwrapped (a
+        360° flip is θ_d going from 0 to 2π). Without it the set-point is converted from
+        ``q_d``/``omega_d``/``alpha_d``.
+        """
         ops = self.ops
         eta = tuple(float(x) for x in ops.euler_zyx(q))
-        eta_d = tuple(float(x) for x in ops.euler_zyx(q_d))
+        if euler_d is not None:
+            eta_d = (float(euler_d[0]), float(euler_d[1]), float(euler_d[2]))
+            rate_d = (float(euler_d[3]), float(euler_d[4]), float(euler_d[5]))
+            acc_d = (float(euler_d[6]), float(euler_d[7]), float(euler_d[8]))
+        else:
+            eta_d = tuple(float(x) for x in ops.euler_zyx(q_d))
         self.euler, self.euler_d = eta, eta_d
         e = ops.multiply(ops.conjugate(q_d), q)
         ew = abs(float(e[0]))
@@ -209,10 +226,11 @@ class EulerAttitudeController:
         wd = (float(omega_d[0]), float(omega_d[1]), float(omega_d[2]))
         ad = (float(alpha_d[0]), float(alpha_d[1]), float(alpha_d[2]))
         rate = self.euler_rates(eta, w)
-        rate_d = self.euler_rates(eta_d, wd)
-        # desired Euler accelerations from alpha_d (W⁻¹ α_d, the Ẇ term of the reference
-        # neglected: it vanishes for the single-axis references flown here)
-        acc_d = self.euler_rates(eta_d, ad)
+        if euler_d is None:
+            rate_d = self.euler_rates(eta_d, wd)
+            # desired Euler accelerations from alpha_d (W⁻¹ α_d, the Ẇ term of the
+            # reference neglected: it vanishes for the single-axis references flown here)
+            acc_d = self.euler_rates(eta_d, ad)
         e_psi = _wrap(eta_d[0] - eta[0])
         e_th = eta_d[1] - eta[1]
         e_ph = eta_d[2] - eta[2]

@@ -73,7 +73,14 @@ C_Q = slice(13, 17)      # attitude relative to the start heading (modes 1, 2)
 C_W = slice(17, 20)      # desired angular velocity, desired frame, rad/s
 C_AL = slice(20, 23)     # desired angular acceleration, desired frame, rad/s²
 C_THRUST = 23            # mode 2: collective specific thrust, m/s² (thrust / mass)
-N_COLS = 24
+# Euler-angle set-point (yaw relative to the start, pitch, roll), as a textbook Euler
+# controller is commanded: UNWRAPPED angles (a flip's pitch goes 0 → 2π), their rates and
+# accelerations. NaN where the scenario has none (position mode): the Euler controller then
+# converts the quaternion set-point.
+C_EUL = slice(24, 27)
+C_EUL_RATE = slice(27, 30)
+C_EUL_ACC = slice(30, 33)
+N_COLS = 33
 
 
 @dataclass
@@ -100,6 +107,7 @@ class PlanContext:
 def _new_table(n: int) -> np.ndarray:
     t = np.zeros((n, N_COLS))
     t[:, C_Q.start] = 1.0
+    t[:, C_EUL.start:] = np.nan
     return t
 
 
@@ -135,7 +143,10 @@ def _plan_attitude_step(ctx: PlanContext) -> Plan:
     for _, i, t0, v in seq:
         ypr[t >= t0, i] = v
     tab[:, C_Q] = al.quat_from_euler(ypr, "zyx", intrinsic=True)
-    tab[t >= 1.0, C_MODE] = MODE_ATTITUDE
+    att = t >= 1.0
+    tab[att, C_MODE] = MODE_ATTITUDE
+    tab[att, C_EUL] = ypr[att]
+    tab[att, C_EUL_RATE.start:] = 0.0
     steps = [{"axis": "roll", "index": 2, "t0": 1.0, "t1": 2.5, "target": a},
              {"axis": "pitch", "index": 1, "t0": 5.5, "t1": 7.0, "target": a},
              {"axis": "yaw", "index": 0, "t0": 10.0, "t1": 12.5,
@@ -241,6 +252,13 @@ def _plan_flip(ctx: PlanContext) -> Plan:
         tab[rot, C_Q] = al.quat_from_axis_angle(e, ang)
         tab[rot, C_W.start + axis] = 2 * math.pi * ds / tm["rotation"]
         tab[rot, C_AL.start + axis] = 2 * math.pi * dds / tm["rotation"] ** 2
+        # the same manoeuvre as Euler set-points: (yaw, pitch, roll) with the flip angle
+        # unwrapped; from level, a pure pitch (roll) rotation has Euler rates = body rates
+        ie = 1 if axis == 1 else 2
+        tab[boost | rot, C_EUL.start:] = 0.0
+        tab[rot, C_EUL.start + ie] = ang
+        tab[rot, C_EUL_RATE.start + ie] = 2 * math.pi * ds / tm["rotation"]
+        tab[rot, C_EUL_ACC.start + ie] = 2 * math.pi * dds / tm["rotation"] ** 2
         flips.append({"axis": axis_name, "index": axis, "boost": b0, "rotate": r0,
                       "rotate_end": r1, "end": end})
         start = end
@@ -425,6 +443,7 @@ class ScenarioRun:
                                max_thrust=float(hi.sum()), max_torque=max_torque)
         self.plan = spec.build(self.ctx)
         self.controller_name = controller
+        self._euler = controller == "euler"
         self.estimator_name = estimator
         self.attitude = make_attitude_controller(controller, self.geometry.inertia_body,
                                                  AttitudeGains(), ops=self.ops,
@@ -498,6 +517,7 @@ class ScenarioRun:
         tab = self.plan.table.copy()
         tab[:, C_P] += p0
         tab[:, C_YAW] += yaw0
+        tab[:, C_EUL.start] += yaw0
         q_yaw0 = al.quat_from_axis_angle([0.0, 0.0, 1.0], yaw0)
         tab[:, C_Q] = al.quat_multiply(q_yaw0, tab[:, C_Q])
         self.p0, self.q0, self.yaw0 = p0, q0, yaw0
@@ -573,7 +593,10 @@ class ScenarioRun:
             ad = (row[20], row[21], row[22])
             psp = (math.nan, math.nan, math.nan)
         att = self.attitude
-        tau = att.torque(qc, wc, qd, wd, ad)
+        if self._euler and row[24] == row[24]:   # an Euler set-point (not NaN)
+            tau = att.torque(qc, wc, qd, wd, ad, euler_d=row[24:33])
+        else:
+            tau = att.torque(qc, wc, qd, wd, ad)
         f = self.mixer.mix(thrust, tau[0], tau[1], tau[2])
         ctrl = self._ctrl_hold.copy()
         for i, a in enumerate(self._rotor_ids):
