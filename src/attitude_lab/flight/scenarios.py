@@ -27,7 +27,17 @@ Timing: every reference is a function of the step index (``t = step · timestep`
 at the first call to the vehicle's initial position and heading. Positions and velocities fed
 to the controller are the simulation's truth (no position sensor is modelled); attitude and
 body rates are the truth or, with ``--fly-on-estimate``, the estimator's output and the
-(noisy, biased, bias-corrected) gyro.
+(noisy, biased, bias-corrected) gyro. The estimator always runs (from the IMU, seeded noise)
+and is compared with MuJoCo's attitude every step; ``--estimator-aiding velocity`` gives it
+the vehicle's acceleration from the velocity (GPS/motion-capture style).
+
+The Euler controller is commanded the textbook way where a scenario has Euler set-points
+(attitude steps, flips: the flip angle goes from 0 to 360°), otherwise from the quaternion
+set-point of the position loop.
+
+Per-step series (``ScenarioRun.series``, see ``SERIES_COLUMNS``): rows indexed by step,
+written by the policy while it flies — the estimate and its error against the truth, IMU
+readings, set-points, commanded thrust/torque, mixer saturation, controller mode.
 """
 
 from __future__ import annotations
@@ -185,9 +195,11 @@ def _plan_figure_eight(ctx: PlanContext) -> Plan:
     tr = 2.0
     t0 = 1.0
     t1 = t0 + EIGHT_LAPS * EIGHT_PERIOD + tr   # the two ramps together lose tr of "s"
-    up, dup, ddup = _quintic((t - t0) / tr)
-    dn, ddn, dddn = _quintic((t - (t1 - tr)) / tr)
-    sd = up - dn                       # ds/dt: 0 → 1 → 0
+    # the phase s(t) advances at the rate ds/dt = ramp_up − ramp_down (0 → 1 → 0), each
+    # ramp a minimum-jerk profile over tr seconds
+    up, dup, _ = _quintic((t - t0) / tr)
+    dn, ddn, _ = _quintic((t - (t1 - tr)) / tr)
+    sd = up - dn                       # ds/dt
     sdd = dup / tr - ddn / tr          # d²s/dt²
     s = np.concatenate([[0.0], np.cumsum(0.5 * (sd[1:] + sd[:-1]) * dt)])
     w = 2 * math.pi / EIGHT_PERIOD
@@ -200,7 +212,6 @@ def _plan_figure_eight(ctx: PlanContext) -> Plan:
     tab[:, C_A.start] = -A * w * w * np.sin(ph) * sd ** 2 + A * w * np.cos(ph) * sdd
     tab[:, C_A.start + 1] = (-2 * A * w * w * np.sin(2 * ph) * sd ** 2
                              + A * w * np.cos(2 * ph) * sdd)
-    del ddup, dddn
     return Plan(tab, {"track": (t0, t1), "cruise": (t0 + tr, t1 - tr)})
 
 
@@ -774,8 +785,7 @@ def _metrics_attitude_step(run: ScenarioRun, d: dict[str, np.ndarray]) -> dict[s
             continue
         y = ypr[w, s["index"]]
         before = _window(t, s["t0"] - 0.2, s["t0"])
-        y0 = 0.0
-        r = step_response(t[w], y, y0, s["target"], s["t0"])
+        r = step_response(t[w], y, 0.0, s["target"], s["t0"])   # every first edge is from 0
         ax = s["axis"]
         out[f"{ax}_step_deg"] = math.degrees(s["target"])
         out[f"{ax}_rise_time_s"] = r["rise_time_s"]
