@@ -89,19 +89,17 @@ def demo(repeat: int, record: bool) -> None:
         sink = open_sink(args, sim.info, run_info(sim))
         return [*extra, *([sink] if sink is not None else [])]
 
-    t_demo, t_replay, ctrl = [], [], None
+    t_demo, t_replay = [], []
     for _ in range(repeat):
         sim = Simulation(model, name=name, keyframe=spec.keyframe)
         run = spec.start(sim.info, seed=0, args=args)
         sim.set_policy(run.policy)
+        keep = _Controls()
         t0 = time.perf_counter()
-        rep = execute(sim, n, sinks=sinks_for(sim, [run]))
+        rep = execute(sim, n, sinks=sinks_for(sim, [run, keep]))
         t_demo.append(time.perf_counter() - t0)
         assert rep.passed, "demo checks failed"
-        ctrl = np.array(run.series["control/thrust_N"][:n])   # keep a reference alive
-        # the controls the demo applied, from the captured chunks via the series is not
-        # enough (series hold the commands before clipping); capture them exactly:
-        ctrl = _captured_controls(model, name, spec, args, n)
+        ctrl = np.concatenate(keep.rows)   # the controls the demo applied, step by step
         sim2 = Simulation(model, name=name, keyframe=spec.keyframe,
                           policy=SequencePolicy(ctrl))
         t0 = time.perf_counter()
@@ -115,12 +113,20 @@ def demo(repeat: int, record: bool) -> None:
           f"ratio {td / tr:5.2f}")
 
 
-def _captured_controls(model, name, spec, args, n) -> np.ndarray:
-    sim = Simulation(model, name=name, keyframe=spec.keyframe)
-    run = spec.start(sim.info, seed=0, args=args)
-    sim.set_policy(run.policy)
-    rows = [c.ctrl.copy() for c in sim.run(n)]
-    return np.concatenate(rows)
+class _Controls:
+    """A sink keeping the applied controls (chunks are reused buffers: copy)."""
+
+    def __init__(self) -> None:
+        self.rows: list[np.ndarray] = []
+
+    def add(self, chunk, checks) -> None:
+        self.rows.append(chunk.ctrl.copy())
+
+    def finish(self, report) -> None:
+        return None
+
+    def abort(self, reason) -> None:
+        return None
 
 
 def main() -> int:
