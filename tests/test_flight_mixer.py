@@ -141,3 +141,17 @@ def test_singular_allocation_is_refused():
     with pytest.raises(ModelError, match="thrust actuators"):
         rotor_geometry(info, t.gear, trn, t.trnid)
     assert int(t.trntype[0]) == TRN_SITE
+
+
+def test_actuator_table_from_the_model_info_xml():
+    from attitude_lab.sim.actuators import actuator_table_from_xml
+
+    model, info = _load(None)
+    t = actuator_table_from_xml(info.xml)
+    np.testing.assert_array_equal(t.gear, actuator_table(model).gear)
+    assert t.trntype_names[:4] == ["site"] * 4 and t.trntype_names[4:] == ["joint"] * 2
+    assert t.names == info.actuator_names
+    with pytest.raises(ModelError, match="no XML"):
+        actuator_table_from_xml("  ")
+    with pytest.raises(ModelError, match="cannot compile"):
+        actuator_table_from_xml("<mujoco><worldbody><body></mujoco>")
