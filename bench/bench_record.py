@@ -37,7 +37,8 @@ def _run(name: str, keyframe: str, steps: int, path: Path | None) -> float:
     sinks = []
     t0 = time.perf_counter()
     if path is not None:
-        sinks.append(RerunSink(sim.info, run_info(sim), save=path))
+        sinks.append(RerunSink(sim.info, run_info(sim), save=path,
+                               background=os.environ.get("BG", "1") == "1"))
     execute(sim, steps, sinks=sinks)   # finish() flushes and closes the file
     return time.perf_counter() - t0
 

@@ -52,6 +52,7 @@ def default_blueprint(info: Any, sink: Any | None = None) -> rrb.Blueprint:
     right = rrb.Vertical(attitude, rates, rrb.Tabs(*lower, active_tab=0))
     return rrb.Blueprint(
         rrb.Horizontal(left, right, column_shares=[3, 2]),
+        rrb.TimePanel(state="collapsed"),
         rrb.SelectionPanel(state="collapsed"),
         rrb.BlueprintPanel(state="collapsed"),
     )

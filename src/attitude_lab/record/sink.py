@@ -20,6 +20,7 @@ import os
 import platform
 import sys
 import uuid
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -38,7 +39,7 @@ MAX_PLOTTED_BODIES = 8
 #: At most this many sensors get a plot each.
 MAX_PLOTTED_SENSORS = 32
 #: Free-body paths get one point per this many seconds of simulated time (at least every step).
-PATH_INTERVAL_S = 0.005
+PATH_INTERVAL_S = 0.02
 #: Failure events logged per check before further ones are only counted.
 MAX_FAILURE_EVENTS = 20
 #: log10 floor for plotting zero errors.
@@ -87,6 +88,18 @@ def _raw_column(field: str, values: pa.Array, lengths: np.ndarray | None = None
     return rr.ComponentColumn(desc, rr.AnyBatchValue(desc, values), lengths=lengths)
 
 
+def _scalars(values: np.ndarray) -> list[rr.ComponentColumn]:
+    """``rr.Scalars.columns(scalars=values)`` for an (n, k) float64 array, built directly
+    (k scalars per row, zero-copy)."""
+    v = np.ascontiguousarray(values, dtype=np.float64)
+    n = v.shape[0]
+    v = v.reshape(n, -1)
+    desc = rr.Scalars.descriptor_scalars()
+    offsets = np.arange(0, n * v.shape[1] + 1, v.shape[1], dtype=np.int32)
+    return [rr.ComponentColumn(desc, rr.AnyBatchValue(desc, pa.array(v.reshape(-1))),
+                               offsets=offsets)]
+
+
 def _bits(a: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=np.float64).view(np.uint64)
 
@@ -117,6 +130,47 @@ def _geom_body(g: dict, info: Any) -> int:
     return int(b)
 
 
+class _Packed:
+    """A chunk's data copied into the recorder's own arrays (views by field name)."""
+
+    def __init__(self, step: np.ndarray, dense: np.ndarray, world: np.ndarray,
+                 sparse: dict[str, tuple[np.ndarray, np.ndarray]],
+                 layout: list[tuple[str, int]], nbody: int) -> None:
+        self.step, self.dense, self.world, self.sparse = step, dense, world, sparse
+        n = step.shape[0]
+        cols: dict[str, np.ndarray] = {}
+        c = 0
+        for f, w in layout:
+            cols[f] = dense[:, c:c + w]
+            c += w
+        self.time = cols["time"][:, 0]
+        self.qvel = cols["qvel"]
+        self.ctrl = cols["ctrl"]
+        self.sensordata = cols["sensordata"]
+        self._cols, self._n, self._nbody = cols, n, nbody
+
+    def _bodies(self, f: str, w: int, off: int) -> np.ndarray:
+        out = np.empty((self._n, self._nbody, w))
+        out[:, 0] = self.world[:, off:off + w]
+        out[:, 1:] = self._cols[f].reshape(self._n, self._nbody - 1, w)
+        return out
+
+    @property
+    def xpos(self) -> np.ndarray:
+        return self._bodies("xpos", 3, 0)
+
+    @property
+    def xquat(self) -> np.ndarray:
+        return self._bodies("xquat", 4, 3)
+
+    @property
+    def xmat(self) -> np.ndarray:
+        return self._bodies("xmat", 9, 7).reshape(self._n, self._nbody, 3, 3)
+
+    def __len__(self) -> int:
+        return self._n
+
+
 class RerunSink:
     """Record a checked run with rerun (see :mod:`attitude_lab.record.schema` for the layout).
 
@@ -136,7 +190,8 @@ class RerunSink:
     """
 
     def __init__(self, info: Any, meta: dict[str, Any], *, save: Path | None = None,
-                 grpc_url: str | None = None, description: str | None = None) -> None:
+                 grpc_url: str | None = None, description: str | None = None,
+                 background: bool = True) -> None:
         from attitude_lab.record.blueprint import default_blueprint
 
         if save is None and grpc_url is None:
@@ -147,6 +202,9 @@ class RerunSink:
         self.grpc_url = grpc_url
         self.description = description
         self._closed = False
+        self._pool = ThreadPoolExecutor(1, thread_name_prefix="rerun-sink") if background \
+            else None
+        self._pending: Future | None = None
         self._steps = 0
         self._last_step = -1
         self._last_time = math.nan
@@ -355,29 +413,33 @@ class RerunSink:
     # --- per chunk ----------------------------------------------------------------------------
 
     def add(self, chunk: Any, checks: list[ChunkCheck]) -> None:
-        """Send one chunk: poses, plots, events and the float64 data (see schema)."""
+        """Send one chunk: the float64 data, poses, plots and events (see schema).
+
+        The chunk's data is copied here (the only work on the caller's thread); encoding
+        and sending happen on the sink's worker thread while the caller goes on with the
+        next chunk. At most one chunk is in flight; errors surface on the next call.
+        """
         if self._closed:
             raise RecordingError("recording already closed")
-        n = len(chunk)
-        if n == 0:
+        if len(chunk) == 0:
             return
-        step = np.asarray(chunk.step, dtype=np.int64)
-        time = np.asarray(chunk.time, dtype=np.float64)
-        idx = [rr.TimeColumn(sc.TIMELINE_STEP, sequence=step),
-               rr.TimeColumn(sc.TIMELINE_TIME, duration=time)]
-        # the float64 data first, and the partial report right after it, so that a run
-        # interrupted inside add() leaves a recording whose data and report agree
-        self._send_raw(chunk, idx)
-        self._builder.add(step, time, checks)
-        self._steps += n
-        self._last_step = int(step[-1])
-        self._last_time = float(time[-1])
-        self._send_poses(chunk, idx)
-        self._send_plots(chunk, checks, idx)
-        self._send_paths(chunk, step, time)
-        self._send_events(chunk, checks, step, time)
+        packed = self._pack(chunk)
+        self._wait()
+        if self._pool is None:
+            self._process(packed, checks)
+        else:
+            self._pending = self._pool.submit(self._process, packed, checks)
 
-    def _send_raw(self, chunk: Any, idx: list[rr.TimeColumn]) -> None:
+    def _wait(self) -> None:
+        """Wait for the chunk in flight (re-raising its error); safe to call again after an
+        interruption."""
+        f = self._pending
+        if f is not None:
+            f.result()
+            self._pending = None
+
+    def _pack(self, chunk: Any) -> _Packed:
+        """Copy what the recording needs out of the (reused) chunk buffers."""
         n = len(chunk)
         dense = np.empty((n, self._dense_width))
         col = 0
@@ -389,14 +451,12 @@ class RerunSink:
                 a = a[:, 1:]
             dense[:, col:col + w] = a.reshape(n, w)
             col += w
-        # the world body only where it is not the identity pose (in MuJoCo: never)
+        # the world body: stored only where it is not the identity pose (in MuJoCo: never)
         world = np.concatenate([np.asarray(chunk.xpos, dtype=np.float64)[:, 0],
                                 np.asarray(chunk.xquat, dtype=np.float64)[:, 0],
                                 np.asarray(chunk.xmat, dtype=np.float64)[:, 0].reshape(n, 9)],
                                axis=1)
-        odd = np.any(_bits(world) != _bits(sc.WORLD_KINEMATICS)[None], axis=1)
-        world_vals = world[odd]
-        # next state only where it is not the next row's state (always on the last row)
+        # next state: stored only where it is not the next row's state (always the last row)
         sparse = {}
         for f, base in (("qpos_next", chunk.qpos), ("qvel_next", chunk.qvel)):
             nxt = np.asarray(getattr(chunk, f), dtype=np.float64).reshape(n, -1)
@@ -405,14 +465,37 @@ class RerunSink:
             if nxt.shape[1]:
                 need[:-1] = np.any(_bits(nxt[:-1]) != _bits(base[1:]), axis=1)
             sparse[f] = (nxt[need], need.astype(np.int32))
+        return _Packed(np.array(chunk.step, dtype=np.int64), dense, world, sparse,
+                       self._dense_layout, self.info.nbody)
+
+    def _process(self, p: _Packed, checks: list[ChunkCheck]) -> None:
+        idx = [rr.TimeColumn(sc.TIMELINE_STEP, sequence=p.step),
+               rr.TimeColumn(sc.TIMELINE_TIME, duration=p.time)]
+        # the float64 data first, and the partial report right after it, so that a run
+        # interrupted meanwhile leaves a recording whose data and report agree
+        self._send_raw(p, idx)
+        self._builder.add(p.step, p.time, checks)
+        self._steps += len(p)
+        self._last_step = int(p.step[-1])
+        self._last_time = float(p.time[-1])
+        self._send_poses(p, idx)
+        self._send_plots(p, checks, idx)
+        self._send_paths(p, p.step, p.time)
+        self._send_events(p, checks, p.step, p.time)
+
+    def _send_raw(self, p: _Packed, idx: list[rr.TimeColumn]) -> None:
+        n = len(p)
+        odd = np.any(_bits(p.world) != _bits(sc.WORLD_KINEMATICS)[None], axis=1)
+        world_vals = p.world[odd]
         first_only = np.zeros(n, dtype=np.int32)
         first_only[0] = 1
-        ck = sc.checksum([dense, world_vals, sparse["qpos_next"][0], sparse["qvel_next"][0]], n)
+        ck = sc.checksum([p.dense, world_vals, p.sparse["qpos_next"][0],
+                          p.sparse["qvel_next"][0]], n)
         cols = [_raw_column(sc.CHECKSUM_FIELD, _fsl(ck[None], np.uint64), first_only),
-                _raw_column(sc.DENSE_FIELD, _fsl(dense)),
+                _raw_column(sc.DENSE_FIELD, _fsl(p.dense)),
                 _raw_column(sc.WORLD_FIELD, _fsl(world_vals), odd.astype(np.int32))]
         for f in sc.NEXT_FIELDS:
-            vals, lengths = sparse[f]
+            vals, lengths = p.sparse[f]
             if vals.shape[1]:
                 cols.append(_raw_column(f, _fsl(vals), lengths))
         self.rec.send_columns(sc.RAW, indexes=idx, columns=cols, strict=True)
@@ -445,7 +528,7 @@ class RerunSink:
 
         def send(path: str, values: np.ndarray) -> None:
             rec.send_columns(path, indexes=idx,
-                             columns=rr.Scalars.columns(scalars=values.reshape(n, -1)),
+                             columns=_scalars(values.reshape(n, -1)),
                              strict=True)
 
         if self.plot_bodies:
@@ -495,7 +578,7 @@ class RerunSink:
         with np.errstate(divide="ignore", invalid="ignore"):
             log_e = np.log10(np.maximum(errors, 10.0 ** LOG10_FLOOR))
         rec.send_columns(f"{sc.PLOTS}/checks/errors", indexes=idx,
-                         columns=rr.Scalars.columns(scalars=log_e), strict=True)
+                         columns=_scalars(log_e), strict=True)
         tol = np.asarray([float(c.tolerance) for c in checks])
         with np.errstate(divide="ignore", invalid="ignore"):
             log_t = np.where((tol > 0) & np.isfinite(tol), np.log10(tol), np.nan)
@@ -505,12 +588,11 @@ class RerunSink:
         rec.send_columns(f"{sc.PLOTS}/checks/tolerances",
                          indexes=[rr.TimeColumn(sc.TIMELINE_STEP, sequence=step[ends]),
                                   rr.TimeColumn(sc.TIMELINE_TIME, duration=time[ends])],
-                         columns=rr.Scalars.columns(
-                             scalars=np.broadcast_to(log_t, (ends.size, log_t.size)).copy()),
+                         columns=_scalars(np.broadcast_to(log_t, (ends.size, log_t.size))),
                          strict=True)
         if cons:
             rec.send_columns(f"{sc.PLOTS}/conservation", indexes=idx,
-                             columns=rr.Scalars.columns(scalars=errors[:, cons]), strict=True)
+                             columns=_scalars(errors[:, cons]), strict=True)
 
     def _send_paths(self, chunk: Any, step: np.ndarray, time: np.ndarray) -> None:
         if not self.free_bodies:
@@ -598,6 +680,8 @@ class RerunSink:
         self._closed = True
         self.rec.flush()
         self.rec.disconnect()
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
 
     def _event_at_end(self, level: str, text: str) -> None:
         if self._last_step < 0:
@@ -609,6 +693,7 @@ class RerunSink:
         """Store the final report, close the stream; returns what was written where."""
         if self._closed:
             return None
+        self._wait()
         verdict = "passed" if report.passed else "FAILED"
         self._event_at_end("INFO" if report.passed else "ERROR",
                            f"run finished after {report.steps} steps: {verdict}")
@@ -623,6 +708,10 @@ class RerunSink:
         """
         if self._closed:
             return None
+        try:
+            self._wait()          # the chunk in flight completes: it is in the file
+        except Exception:         # its error must not hide the interruption
+            pass
         self._event_at_end("CRITICAL", f"run stopped: {reason}")
         partial = self._builder.finish({"partial": True, "reason": reason})
         self._send_properties(status="interrupted", report=partial, reason=reason)
