@@ -91,7 +91,7 @@ def memory(n: int) -> dict:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=100_000)
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--long-steps", type=int, default=10_000_000)
     ap.add_argument("--strict", action="store_true",
                     help="exit 1 when the free-body ratio is above the target")
@@ -110,8 +110,12 @@ def main() -> int:
         model, _ = load_model(name)
         sim_model = Simulation(model, name=name, keyframe=key).model   # same options
         k = [model.key(i).name for i in range(model.nkey)].index(key)
-        tb = min(bare(sim_model, k, n) for _ in range(args.repeat))
-        runs = [checked(model, name, key, n) for _ in range(args.repeat)]
+        # interleaved, best of the repeats: a busy machine slows both sides alike
+        tbs, runs = [], []
+        for _ in range(args.repeat):
+            tbs.append(bare(sim_model, k, n))
+            runs.append(checked(model, name, key, n))
+        tb = min(tbs)
         tc = min(t for t, _ in runs)
         passed = all(p for _, p in runs)
         tf, _ = min(checked(model, name, key, n, feedback=True) for _ in range(args.repeat))

@@ -257,3 +257,70 @@ def test_model_from_string():
     c = next(iter(sim.run(5)))
     assert c.xpos.shape == (5, 2, 3)
     assert sim.info.body_names == ["world", "body1"]
+
+
+# ----------------------------------------------------------------------- pipeline
+class _Sink:
+    def __init__(self, result=None, fail_at=None):
+        self.rows, self.finished, self.aborted = 0, None, None
+        self.result, self.fail_at = result, fail_at
+
+    def add(self, chunk, checks):
+        assert {c.name for c in checks} >= {"matrix_from_quat", "fk_body_pos"}
+        self.rows += len(chunk)
+        if self.fail_at is not None and self.rows >= self.fail_at:
+            raise KeyboardInterrupt
+
+    def finish(self, report):
+        self.finished = report
+        return self.result
+
+    def abort(self, reason):
+        self.aborted = reason
+        return "partial data kept"
+
+
+def test_execute_feeds_sinks_and_builds_the_report():
+    from attitude_lab.pipeline import execute
+
+    model, name = load_model("free_body")
+    sim = Simulation(model, name=name, keyframe="spin_intermediate", chunk_size=300)
+    scenario, recorder = _Sink(result={"flip_period_s": 1.25}), _Sink(result="saved x.rrd")
+    seen = []
+    report = execute(sim, 1000, sinks=[scenario, recorder],
+                     progress=lambda done, total: seen.append((done, total)))
+    assert report.passed and report.steps == 1000
+    assert scenario.rows == recorder.rows == 1000
+    assert seen[-1] == (1000, 1000) and len(seen) == 4
+    assert report.info["metrics"] == {"flip_period_s": 1.25}
+    assert report.info["messages"] == ["saved x.rrd"]
+    assert recorder.finished is report and scenario.aborted is None
+    for k in ("integrator", "timestep", "seed", "keyframe", "versions", "wall_time_s",
+              "steps_per_s", "gimbal_lock_steps", "angular_momentum_drift",
+              "kinetic_energy_drift"):
+        assert k in report.info, k
+    assert report.info["keyframe"] == "spin_intermediate"
+
+
+def test_execute_interrupt_aborts_sinks_and_reraises():
+    from attitude_lab.pipeline import execute
+
+    model, name = load_model("free_body")
+    sim = Simulation(model, name=name, keyframe="spin_major", chunk_size=100)
+    stopper, other = _Sink(fail_at=300), _Sink()
+    with pytest.raises(KeyboardInterrupt) as ei:
+        execute(sim, 10_000, sinks=[other, stopper])
+    assert stopper.aborted and other.aborted and "interrupted" in other.aborted
+    assert other.rows == 300 and other.finished is None
+    assert ei.value.messages == ["partial data kept", "partial data kept"]
+
+
+def test_execute_reports_divergence():
+    from attitude_lab.pipeline import execute
+
+    model, name = load_model(MODELS / "diverges.xml")
+    sink = _Sink()
+    report = execute(Simulation(model, name=name, keyframe="stretched"), 100, sinks=[sink])
+    assert not report.passed and report.steps == sink.rows == 18
+    assert report.info["diverged"]["step"] == 18
+    assert report.check("divergence").step == 18 and sink.finished is report

@@ -122,15 +122,11 @@ def execute(sim: Any, n_steps: int, *, sinks: Iterable[Any] = (),
         except SimulationDiverged as e:
             diverged = e
     except KeyboardInterrupt as e:
-        reason = f"interrupted after {done} steps"
-        messages = []
-        for s in sinks:
-            abort = getattr(s, "abort", None)
-            if callable(abort):
-                out = abort(reason)
-                if out:
-                    messages.append(str(out))
-        e.messages = messages   # for the CLI to print (e.g. "partial recording kept in ...")
+        e.messages = _abort(sinks, f"interrupted after {done} steps")   # for the CLI
+        raise
+    except Exception as e:
+        # a sink or the simulation failed: let the other sinks close cleanly, then re-raise
+        _abort(sinks, f"stopped after {done} steps: {e}")
         raise
     wall = time.perf_counter() - t0
     info.update(wall_time_s=wall, steps=done,
@@ -156,6 +152,22 @@ def execute(sim: Any, n_steps: int, *, sinks: Iterable[Any] = (),
     if messages:
         report.info["messages"] = messages
     return report
+
+
+def _abort(sinks: list[Any], reason: str) -> list[str]:
+    """``sink.abort(reason)`` on every sink (errors in one do not stop the others)."""
+    messages = []
+    for s in sinks:
+        abort = getattr(s, "abort", None)
+        if not callable(abort):
+            continue
+        try:
+            out = abort(reason)
+        except Exception as err:  # report, keep closing the others
+            out = f"{type(s).__name__}.abort failed: {err}"
+        if out:
+            messages.append(str(out))
+    return messages
 
 
 def _summarise(report: Report, context: dict[str, Any]) -> None:
