@@ -287,8 +287,8 @@ class PositionGains:
 
     natural_frequency: tuple[float, float, float] = (2.5, 2.5, 3.5)
     damping: tuple[float, float, float] = (1.0, 1.0, 1.0)
-    integral: tuple[float, float, float] = (0.5, 0.5, 2.0)
-    integral_limit: float = 0.5
+    integral: tuple[float, float, float] = (0.2, 0.2, 1.0)
+    integral_limit: float = 0.2
     max_tilt: float = math.radians(40.0)
 
 
