@@ -10,8 +10,9 @@ Measured in the same run, on the same model, integrator and timestep:
   flight controller needs), for information.
 
 Goal (issue 3): checked free body, 100,000 steps, at most 1.5x the bare loop.
-Peak memory: a 10,000,000-step checked run in a fresh process; its peak RSS minus the RSS
-before simulating must not depend on the run length (compared with a 100x shorter run).
+Peak memory: a 10,000,000-step checked run (free body, RK4) in a fresh process; its peak RSS
+minus the RSS before simulating must not depend on the run length (compared with a 100x
+shorter run), and all 10,000,000 steps must be simulated and pass.
 
 Run: ``python bench/bench_sim.py [--steps 100000] [--repeat 3] [--long-steps 10000000]
 [--strict]``; ``--long-steps 0`` skips the memory measurement.
@@ -71,14 +72,16 @@ def _child_memory(n: int) -> None:
     import resource
 
     model, name = load_model("free_body")
-    sim = Simulation(model, name=name, keyframe="spin_intermediate")
+    # RK4: MuJoCo's Euler/implicit integrators treat the gyroscopic term explicitly and the
+    # spinning box's energy grows until it diverges after ~10^6 steps; RK4 stays bounded.
+    sim = Simulation(model, name=name, keyframe="spin_intermediate", integrator="rk4")
     execute(sim, 1000)   # warm up: buffers, imports, first chunk
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     t0 = time.perf_counter()
     report = execute(sim, n)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    print(json.dumps({"steps": n, "rss_before_kb": before, "rss_peak_kb": after,
+    print(json.dumps({"steps": report.steps, "rss_before_kb": before, "rss_peak_kb": after,
                       "wall_s": wall, "passed": report.passed}))
 
 
@@ -132,11 +135,12 @@ def main() -> int:
         long = memory(args.long_steps)
         for r in (short, long):
             grow = (r["rss_peak_kb"] - r["rss_before_kb"]) / 1024
-            print(f"memory: {r['steps']:>11,} steps checked in {r['wall_s']:6.1f} s "
+            print(f"memory: {r['steps']:>11,} RK4 steps checked in {r['wall_s']:6.1f} s "
                   f"({r['steps'] / r['wall_s']:,.0f} steps/s): peak RSS "
                   f"{r['rss_peak_kb'] / 1024:.1f} MB, growth during the run {grow:.1f} MB")
-        bounded = (long["rss_peak_kb"] - long["rss_before_kb"]) <= \
-            (short["rss_peak_kb"] - short["rss_before_kb"]) + 16 * 1024
+        bounded = (long["steps"] == args.long_steps and long["passed"]
+                   and (long["rss_peak_kb"] - long["rss_before_kb"])
+                   <= (short["rss_peak_kb"] - short["rss_before_kb"]) + 16 * 1024)
         print(f"memory bounded by the chunk size (growth within 16 MB of a 100x shorter "
               f"run): {'yes' if bounded else 'NO'}")
         ok = ok and bounded

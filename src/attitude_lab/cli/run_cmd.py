@@ -192,15 +192,16 @@ def _simulate(args: argparse.Namespace, model_arg: str, *, keyframe: str | None,
                      keyframe=keyframe, random_state=random, seed=args.seed,
                      policy=RandomPolicy(args.seed) if random else None,
                      chunk_size=max(1, int(args.chunk_size)))
-    sinks: list[Any] = []
-    if scenario is not None:
-        scenario_run = scenario.start(sim.info, seed=args.seed, args=args)
-        sim.set_policy(scenario_run.policy)
-        sinks.append(scenario_run)
     if duration is None:
         duration = getattr(scenario, "duration", None) or (
             DEFAULT_VALIDATE_DURATION if random else DEFAULT_DURATION)
     n = _n_steps(duration, sim.info.timestep)
+    sinks: list[Any] = []
+    if scenario is not None:
+        # the scenario's run is one more sink; its policy flies the model
+        scenario_run = scenario.start(sim.info, seed=args.seed, args=args, duration=duration)
+        sim.set_policy(scenario_run.policy)
+        sinks.append(scenario_run)
     meta = run_info(sim)
     meta.update(duration_s=duration, n_steps=n, command=args.command)
     sink = open_sink(args, sim.info, meta)
