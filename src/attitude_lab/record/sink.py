@@ -669,11 +669,12 @@ class RerunSink:
     # --- the end --------------------------------------------------------------------------------
 
     def _where(self) -> str:
+        """'saved to FILE', 'streamed to VIEWER' or both."""
         parts = []
         if self.path is not None:
-            parts.append(str(self.path))
+            parts.append(f"saved to {self.path}")
         if self.description:
-            parts.append(self.description)
+            parts.append(f"streamed to {self.description}")
         return " and ".join(parts)
 
     def _close(self) -> None:
@@ -699,7 +700,7 @@ class RerunSink:
                            f"run finished after {report.steps} steps: {verdict}")
         self._send_properties(status="complete", report=report)
         self._close()
-        return f"recording saved to {self._where()}" + self._size_note()
+        return f"recording {self._where()}" + self._size_note()
 
     def abort(self, reason: str) -> str | None:
         """Close the stream after an interruption or divergence, keeping every chunk sent.
@@ -717,8 +718,8 @@ class RerunSink:
         self._send_properties(status="interrupted", report=partial, reason=reason)
         self._close()
         if self._steps == 0:
-            return f"recording (no steps) saved to {self._where()}"
-        return (f"recording of steps 0-{self._last_step} saved to {self._where()} "
+            return f"recording (no steps) {self._where()}"
+        return (f"recording of steps 0-{self._last_step} {self._where()} "
                 f"(run stopped: {reason})" + self._size_note())
 
     def _size_note(self) -> str:

@@ -15,6 +15,7 @@ import ctypes.util
 import glob
 import os
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -132,25 +133,33 @@ def replay(path: str | os.PathLike, *, web: bool = False, web_port: int = 0) -> 
                              "web viewer on 127.0.0.1, or `attitude-lab snapshot` for a PNG")
     if web:
         port = web_port or _free_port()
+        grpc = _free_port()
         cmd = [rerun_binary(), "--web-viewer", "--bind", "127.0.0.1", "--web-viewer-port",
-               str(port), str(path)]
+               str(port), "--port", str(grpc), str(path)]
         env = dict(os.environ, BROWSER="true")     # no browser to open here: just serve
         proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                 env=env)
         _wait_port(port, proc)
-        print(f"attitude-lab: serving {path.name} with the web viewer at "
-              f"http://127.0.0.1:{port}/ (Ctrl-C to stop)", flush=True)
+        url = web_viewer_url(port, f"rerun+http://127.0.0.1:{grpc}/proxy")
+        print(f"attitude-lab: serving {path.name} with the web viewer at {url} "
+              f"(Ctrl-C to stop)", flush=True)
     else:
         proc = subprocess.Popen([rerun_binary(), str(path)])
+    def on_term(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt
+
+    old = signal.signal(signal.SIGTERM, on_term)
     try:
         return proc.wait()
-    except KeyboardInterrupt:
+    except KeyboardInterrupt:      # Ctrl-C or SIGTERM: stop the viewer we started
         proc.terminate()
         try:
             proc.wait(timeout=5)
         except subprocess.TimeoutExpired:
             proc.kill()
         return 130
+    finally:
+        signal.signal(signal.SIGTERM, old)
 
 
 def snapshot(path: str | os.PathLike, out: str | os.PathLike, *, step: int | None = None,
