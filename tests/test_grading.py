@@ -104,11 +104,11 @@ def test_quaternion_checks_are_sign_free_only_when_asked():
 
 
 def test_every_mistake_used_by_a_lab_has_feedback():
-    for n in ("01", "02", "03", "04", "05", "06", "07", "08"):
+    for n in ("01", "02", "03", "04", "05", "06", "07", "08", "09", "10"):
         run = grader.prepare(find_lab(n), seed=3)
         for c in run.checks:
             assert c.points > 0 and c.description
-            for m in c.mistakes:
+            for m in getattr(c, "mistakes", []):
                 assert m.message.strip(), (n, c.name, m.key)
 
 

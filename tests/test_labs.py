@@ -17,7 +17,7 @@ from attitude_lab.grading.labs import find_lab, list_labs
 from attitude_lab.grading.sandbox import Limits
 
 SUBS = Path(__file__).parent / "lab_submissions"
-LABS = ["01", "02", "03", "04", "05", "06", "07", "08"]
+LABS = ["01", "02", "03", "04", "05", "06", "07", "08", "09", "10"]
 LIMITS = Limits(call_timeout=20.0, import_timeout=20.0, total_timeout=120.0)
 
 # lab -> buggy file -> {check name prefix: mistake key(s) the feedback must name}
@@ -47,6 +47,10 @@ BUGGY = {
                               "integrate_trajectory": "euler_forward"},
            "lab08_buggy_half.py": {"quat_derivative": "missing_half",
                                    "integrate_step": "missing_half"}},
+    "09": {"lab09_buggy.py": {"attitude_error": "long_way",
+                              "attitude_torque": "no_gyro"}},
+    "10": {"lab10_buggy.py": {"expected_accel": "gravity_sign",
+                              "complementary_update": "body_correction"}},
 }
 
 
@@ -196,3 +200,17 @@ def test_ghost_recording_holds_both_bodies(tmp_path, runs):
     for chunk in RrdReader(str(tmp_path / "g.rrd")).stream().to_chunks():
         paths.add(str(chunk.entity_path))
     assert any("mujoco" in p for p in paths) and any("student" in p for p in paths)
+
+
+def test_closed_loop_flight_fails_a_destabilising_controller(runs, tmp_path):
+    """Lab 09's closed loop flies MuJoCo with the student's torque: positive feedback
+    tumbles the quadrotor and the check says what each flight did."""
+    sub = tmp_path / "unstable.py"
+    text = (SUBS / "lab09_solution.py").read_text()
+    text = text.replace("u = -np.asarray(kp)", "u = np.asarray(kp)")
+    sub.write_text(text.replace("- np.asarray(kd) * w", "+ np.asarray(kd) * w"))
+    res = grader.grade(runs["09"], sub, LIMITS)
+    loop = res.outcomes[-1]
+    assert loop.name.startswith("closed loop") and loop.status == "failed"
+    assert "flight 1: start" in loop.feedback and "needed <= 1°" in loop.feedback
+    assert res.outcomes[1].mistake == "positive_feedback"

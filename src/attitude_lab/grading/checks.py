@@ -32,6 +32,11 @@ from attitude_lab.grading.sandbox import CallResult, WorkerError
 
 Value = Any  # an array, or a list of arrays (a tuple return)
 
+# A mistake is named only when it explains at least this share of the wrong answers (a
+# student with two bugs still hears about the dominant one; a coincidence on a few inputs
+# is not blamed on a mistake).
+MISTAKE_SHARE = 0.8
+
 
 @dataclass
 class Mistake:
@@ -345,7 +350,7 @@ def evaluate(check: Check, results: list[CallResult] | WorkerError) -> Outcome:
                     hits += bool(fitted[i] is not None and m.match(fitted[i], int(i)))
                 except (ValueError, TypeError, IndexError, FloatingPointError):
                     pass
-            if hits and hits >= 0.5 * len(bad):
+            if hits and hits >= MISTAKE_SHARE * len(bad):
                 found = m
                 break
             continue
@@ -359,7 +364,7 @@ def evaluate(check: Check, results: list[CallResult] | WorkerError) -> Outcome:
                 continue
             if _distance(fitted[i], mf, check.kind) <= mtol:
                 hits += 1
-        if hits and hits >= 0.5 * len(bad):
+        if hits and hits >= MISTAKE_SHARE * len(bad):
             found = m
             break
     i = int(bad[0])
@@ -375,3 +380,96 @@ def evaluate(check: Check, results: list[CallResult] | WorkerError) -> Outcome:
     return Outcome(check.name, 0.0, check.points, "failed", head + msg,
                    mistake=found.key if found else "", visibility=check.visibility,
                    outputs=outputs)
+
+
+class StudentCallError(Exception):
+    """A student call inside a closed-loop check raised (carries the worker's report)."""
+
+    def __init__(self, result: CallResult) -> None:
+        super().__init__(result.error)
+        self.result = result
+
+
+@dataclass
+class LoopResult:
+    """What a closed-loop simulation made of the student's function.
+
+    Attributes
+    ----------
+    error : float
+        The figure of merit compared with the check's tolerance (e.g. final attitude error).
+    detail : str
+        One or more lines for the feedback (what happened in the simulation).
+    ghost_q : (N, 4) array, optional
+        The student's simulated orientation for ``--record`` (MuJoCo's body is the same
+        body here: the ghost shows the reference flight when ``ghost`` is set).
+    """
+
+    error: float
+    detail: str
+    ghost_q: np.ndarray | None = None
+
+
+@dataclass
+class LoopCheck:
+    """A check whose inputs depend on the student's previous answers (closed loop).
+
+    ``simulate(ask)`` runs a MuJoCo simulation in the grader's process and calls
+    ``ask(*args)`` - one round trip to the worker, the student's ``func`` - whenever it
+    needs the student's answer (e.g. a torque every control step); ``ask`` returns the
+    answer as a float64 array (or list of arrays) and raises :class:`StudentCallError` or
+    ``WorkerError``. The check passes when ``LoopResult.error <= tol``.
+    """
+
+    name: str
+    func: str
+    simulate: Callable[[Callable[..., Value]], LoopResult]
+    points: float = 1.0
+    description: str = ""
+    tol: float = 1.0
+    unit: str = ""
+    visibility: str = "visible"
+    ghost: Ghost | None = None
+
+
+def run_loop(check: LoopCheck, call: Callable[[list[dict[str, Any]]], list[CallResult]]
+             ) -> Outcome:
+    """Run a :class:`LoopCheck` with ``call`` (the sandbox's request function)."""
+    head = f"{check.description}\n" if check.description else ""
+    calls = [0]
+
+    def ask(*args: Any) -> Value:
+        calls[0] += 1
+        (r,) = call([{"func": check.func, "args": list(args), "kwargs": {}}])
+        if not r.ok:
+            raise StudentCallError(r)
+        return r.value
+
+    try:
+        res = check.simulate(ask)
+    except StudentCallError as e:
+        r = e.result
+        if r.error == "NotImplementedError":
+            return Outcome(check.name, 0.0, check.points, "not_implemented",
+                           head + f"Not implemented: {check.func}() still raises "
+                           "NotImplementedError.", visibility=check.visibility)
+        msg = (f"{check.func}() raised {r.error}: {r.message} (call {calls[0]} of the "
+               "simulation)")
+        if r.traceback.strip():
+            msg += "\n  traceback (last lines):\n    " + \
+                r.traceback.strip()[-1500:].replace("\n", "\n    ")
+        return Outcome(check.name, 0.0, check.points, "error", head + msg,
+                       visibility=check.visibility)
+    except WorkerError as f:
+        status = {"timeout": "timeout", "budget": "timeout"}.get(f.kind, "crashed")
+        return Outcome(check.name, 0.0, check.points, status,
+                       head + f"No answer at call {calls[0]} of the simulation: "
+                       f"{f.message}.", visibility=check.visibility)
+    err = res.error if np.isfinite(res.error) else np.inf
+    passed = bool(err <= check.tol)
+    text = head + res.detail + (f"\n  ({calls[0]} calls of {check.func}(); figure of merit "
+                                f"{err:.3g}{check.unit}, needed <= {check.tol:g}{check.unit})")
+    out = [res.ghost_q] if res.ghost_q is not None else None
+    return Outcome(check.name, check.points if passed else 0.0, check.points,
+                   "passed" if passed else "failed", text, visibility=check.visibility,
+                   outputs=out)

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from attitude_lab.errors import UsageError
-from attitude_lab.grading.checks import Check, Outcome, evaluate
+from attitude_lab.grading.checks import Check, LoopCheck, Outcome, evaluate, run_loop
 from attitude_lab.grading.labs import LabInfo, load_checks_module
 from attitude_lab.grading.sandbox import Limits, Sandbox, WorkerError
 
@@ -33,7 +33,7 @@ class GradingRun:
     lab: LabInfo
     title: str
     functions: list[str]
-    checks: list[Check]
+    checks: list[Check | LoopCheck]
     seed: int
 
     @property
@@ -107,10 +107,15 @@ def grade(run: GradingRun, submission: str | os.PathLike[str],
                 if info.traceback.strip():
                     import_problem += "\n" + info.traceback.strip()[-1500:]
             fail = WorkerError("import", f"your file could not be imported - {import_problem}")
-            outcomes = [evaluate(c, fail) for c in run.checks]
+            outcomes = [evaluate(c, fail) if isinstance(c, Check) else Outcome(
+                c.name, 0.0, c.points, "error", f"No answer: {fail.message}.",
+                visibility=c.visibility) for c in run.checks]
         else:
             missing = [f for f in run.functions if f not in info.functions]
             for c in run.checks:
+                if isinstance(c, LoopCheck):
+                    outcomes.append(run_loop(c, box.call))
+                    continue
                 try:
                     results: Any = box.call(c.calls())
                 except WorkerError as f:

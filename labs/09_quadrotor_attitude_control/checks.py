@@ -1,0 +1,150 @@
+"""Lab 09 checks: quadrotor attitude control with quaternions.
+
+Open loop: the student's error and torque on states of a MuJoCo flight of the quadrotor (the
+project's flip scenario: a 360° pitch flip through ZYX gimbal lock and a roll flip), compared
+with the project's geometric controller (attitude_lab.flight.control). Closed loop: the
+grader flies the MuJoCo quadrotor with the student's torque every step (2 ms) from large
+tilts, upside down and from a start whose quaternion has w < 0; the attitude must settle.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+import attitude_lab as al
+from attitude_lab.flight.control import AttitudeGains, QuaternionAttitudeController
+from attitude_lab.grading.build import cases, random_quats, rows
+from attitude_lab.grading.checks import Check, Ghost, LoopCheck, LoopResult, Mistake
+from attitude_lab.sim import samples
+
+TITLE = "Quadrotor attitude control with quaternions"
+FUNCTIONS = ["attitude_error", "attitude_torque"]
+
+SETTLE_DEG = 1.0  # closed loop: attitude error after the flight, degrees
+
+
+def _error(q: np.ndarray, qd: np.ndarray, *, flip: bool = True, order: str = "dq") -> np.ndarray:
+    if order == "dq":
+        e = al.quat_multiply(al.quat_conjugate(qd), q)
+    elif order == "qd":  # q* ⊗ q_d: desired relative to body (opposite sign)
+        e = al.quat_multiply(al.quat_conjugate(q), qd)
+    else:  # world-frame error q ⊗ q_d*
+        e = al.quat_multiply(q, al.quat_conjugate(qd))
+    if flip:
+        e = np.where(e[..., :1] < 0, -e, e)
+    return 2 * e[..., 1:]
+
+
+def _torque(q, w, qd, kp, kd, J, *, flip=True, gyro=True, sign=1.0, order="dq"):
+    e = _error(q, qd, flip=flip, order=order)
+    u = -sign * kp * e - sign * kd * w
+    tau = np.einsum("ij,...j->...i", J, u)
+    if gyro:
+        tau = tau + np.cross(w, np.einsum("ij,...j->...i", J, w))
+    return tau
+
+
+def build_checks(rng: np.random.Generator) -> list[Check | LoopCheck]:
+    checks: list[Check | LoopCheck] = []
+    fl = samples.quadrotor_flight(rng, scenario="flip")
+    n = len(fl["time"])
+    idx = np.sort(rng.choice(np.arange(n // 10, n), size=30, replace=False))
+    q, w, qd = fl["q_world_body"][idx], fl["omega_body"][idx], fl["q_setpoint"][idx]
+    labels = [f"MuJoCo flip flight t = {t:.3f} s" for t in fl["time"][idx]]
+    # random pairs: far apart, set-point given as -q_d, almost 180° errors
+    qr, qdr = random_quats(rng, 10), random_quats(rng, 10)
+    qdr[:5] *= np.where(np.sum(qr[:5] * qdr[:5], axis=1) > 0, -1.0, 1.0)[:, None]
+    near = al.quat_multiply(qr[5:8], al.quat_from_axis_angle(rng.normal(size=(3, 3)),
+                                                             np.radians(179.0)))
+    qdr[5:8] = near
+    Q, QD = np.concatenate([q, qr]), np.concatenate([qd, qdr])
+    W = np.concatenate([w, rng.normal(scale=2.0, size=(10, 3))])
+    lab_all = labels + ["random pair (q_d · q < 0)"] * 5 + ["random pair, 179° apart"] * 3 \
+        + ["random pair"] * 2
+    e = _error(Q, QD)
+    checks.append(Check(
+        name="attitude_error: flip flight and 179° set-points", func="attitude_error",
+        cases=cases(Q, QD), expected=rows(e), points=3, tol=1e-9, labels=lab_all,
+        description="Body-frame attitude error 2·vec(q_d* ⊗ q) with the shortest-path sign, "
+                    "on the flight's states and set-points and on random pairs.",
+        mistakes=[Mistake("long_way", rows(_error(Q, QD, flip=False)),
+                          message="no shortest-path sign: when the error quaternion has "
+                          "w < 0 you must negate it (q and -q are the same attitude); "
+                          "otherwise the controller turns up to 360° the long way round."),
+                  Mistake("sign", rows(_error(Q, QD, order="qd")),
+                          message="your error has the opposite sign/frame: use "
+                          "q_e = q_d* ⊗ q (the body seen from the desired frame)."),
+                  Mistake("frame", rows(_error(Q, QD, order="world")),
+                          message="your error is expressed in the WORLD frame (q ⊗ q_d*); "
+                          "the torque acts in the body frame: use q_d* ⊗ q."),
+                  Mistake("xyzw_order", rows(np.roll(np.concatenate([np.zeros((len(Q), 1)),
+                          _error(np.roll(Q, -1, 1), np.roll(QD, -1, 1))], 1), -1, 1)[:, :3]))]))
+
+    J = fl["inertia_body"]
+    wn = rng.uniform(8.0, 20.0, 3)
+    zeta = rng.uniform(0.6, 1.0, 3)
+    gains = AttitudeGains(tuple(wn), tuple(zeta))
+    kp, kd = np.array(gains.kp), np.array(gains.kd)
+    ctl = QuaternionAttitudeController(J, gains)
+    tau = np.array([ctl.torque(Q[i], W[i], QD[i]) for i in range(len(Q))])
+    cs = [(Q[i], W[i], QD[i], kp, kd, J) for i in range(len(Q))]
+    checks.append(Check(
+        name="attitude_torque: vs the project's controller on the flight", func="attitude_torque",
+        cases=cs, expected=rows(tau), points=3, tol=1e-9, labels=lab_all,
+        description="τ = J(-K_p e - K_d ω) + ω × Jω on the flip flight's states (gains drawn "
+                    "per grading run); compared with attitude_lab.flight.control.",
+        mistakes=[Mistake("no_gyro", rows(_torque(Q, W, QD, kp, kd, J, gyro=False)),
+                          message="the gyroscopic term ω × Jω is missing: without it the "
+                          "torque does not cancel the coupling of a spinning body (it "
+                          "matters in the flips)."),
+                  Mistake("positive_feedback", rows(_torque(Q, W, QD, kp, kd, J, sign=-1)),
+                          message="your feedback has the wrong sign: the torque pushes the "
+                          "error up. τ = J(-K_p e - K_d ω) + ω × Jω."),
+                  Mistake("long_way", rows(_torque(Q, W, QD, kp, kd, J, flip=False)),
+                          message="no shortest-path sign in the error: negate q_e when "
+                          "its w < 0."),
+                  Mistake("frame", rows(_torque(Q, W, QD, kp, kd, J, order="world")),
+                          message="your attitude error is in the WORLD frame; the torque is "
+                          "body-frame: q_e = q_d* ⊗ q.")]))
+
+    # closed loop: fly MuJoCo with the student's torque
+    starts = [al.quat_from_axis_angle(rng.normal(size=3), np.radians(rng.uniform(60, 120))),
+              al.quat_from_axis_angle(rng.normal(size=3), np.radians(178.0)),
+              -al.quat_from_axis_angle(rng.normal(size=3), np.radians(rng.uniform(20, 45)))]
+    kp_l, kd_l = np.array(AttitudeGains().kp), np.array(AttitudeGains().kd)
+    ref_ctl = QuaternionAttitudeController(J, AttitudeGains())
+    ref = samples.quadrotor_attitude_flight(
+        lambda q_, w_, qd_: np.array(ref_ctl.torque(q_, w_, qd_)), q0=starts[1], duration=2.0)
+
+    def simulate(ask) -> LoopResult:
+        lines, worst, ghost = [], 0.0, None
+        for i, q0 in enumerate(starts):
+            res = samples.quadrotor_attitude_flight(
+                lambda q_, w_, qd_: ask(q_, w_, qd_, kp_l, kd_l, J), q0=q0, duration=2.0)
+            if res["bad_torque"] is not None:
+                return LoopResult(np.inf, f"  flight {i + 1}: attitude_torque returned "
+                                  f"{np.asarray(res['bad_torque']).tolist()!r} at step "
+                                  f"{res['steps']}, not three finite numbers")
+            err = res["error_deg"]
+            final = float(err[-1])
+            worst = max(worst, final)
+            t_settle = next((float(res["time"][k]) for k in range(len(err))
+                             if np.all(err[k:] < 5.0)), float("nan"))
+            lines.append(f"  flight {i + 1}: start {err[0]:.0f}° from level "
+                         f"(q0 w = {q0[0]:+.2f}), error after 2 s {final:.3g}°, "
+                         f"within 5° from t = {t_settle:.2f} s")
+            if i == 1:
+                ghost = res["q_world_body"]
+        return LoopResult(worst, "\n".join(lines), ghost_q=ghost)
+
+    checks.append(LoopCheck(
+        name="closed loop: MuJoCo quadrotor recovers from 60-120°, 178° and w < 0 starts",
+        func="attitude_torque", simulate=simulate, points=4, tol=SETTLE_DEG, unit="°",
+        description="The grader flies the MuJoCo quadrotor for 2 s with your attitude_torque "
+                    "every 2 ms (default gains, collective thrust m·g, the project's mixer) "
+                    f"from three starts; each must end within {SETTLE_DEG:g}° of level.",
+        ghost=Ghost(body="quadrotor", time=ref["time"], q_world_body=ref["q_world_body"],
+                    p_world_body=ref["p_world_body"], half_size=(0.17, 0.17, 0.03),
+                    to_quat=lambda outs: np.asarray(outs[0]) if outs and outs[0] is not None
+                    else np.full((len(ref["time"]), 4), np.nan))))
+    return checks
