@@ -14,9 +14,9 @@ For body ``b`` with parent ``p`` (conventions: docs/conventions.md)::
       hinge:  same as ball with q = axis_angle(jnt_axis, qpos - qpos0)
       slide:  p_world_b += R_world_b jnt_axis (qpos - qpos0)
 
-Sites: ``T_world_site = T_world_body @ T_body_site`` (:func:`site_blocks` evaluates its
-rotation and translation parts as one matrix product per body; :func:`site_transforms` gives
-the 4x4 matrices).
+Sites: ``T_world_site = T_world_body @ T_body_site`` (:func:`site_poses` evaluates its
+rotation and translation parts with whole-chunk matrix products; :func:`site_transforms`
+gives the 4x4 matrices).
 
 Every math call goes through the ``attitude_lab`` module object (``al.quat_multiply`` ...),
 so a test can replace one function and watch the checks catch it.
@@ -107,42 +107,15 @@ def forward_kinematics(info: ModelInfo, qpos: np.ndarray) -> tuple[np.ndarray, n
     return p_world, q_world
 
 
-def site_blocks(info: ModelInfo, p_world_body: np.ndarray, q_world_body: np.ndarray):
-    """Site poses body by body, in a layout made for speed.
-
-    ``T_world_site = T_world_body @ T_body_site``: rotation part
-    ``R_world_site = R_world_body R_body_site``, translation part
-    ``p_world_site = R_world_body p_body_site + p_world_body``. For the ``m`` sites of one
-    body both are single matrix products over all steps, ``(n·3, 3) @ (3, m·3)`` and
-    ``(n·3, 3) @ (3, m)``, instead of one small product per site and step.
-
-    Yields
-    ------
-    sites : (m,) int array
-        Site indices on this body.
-    p_world_site : (n, 3, m) array
-        ``p_world_site[k, i, s]``: component i of site ``sites[s]``'s position at step k.
-    R_world_site : (n, 3, m, 3) array
-        ``R_world_site[k, i, s, j]``: element (i, j) of site ``sites[s]``'s rotation.
-    """
-    n = p_world_body.shape[0]
-    bid = np.asarray(info.site_bodyid, dtype=np.int64)
-    R_body_site = al.matrix_from_quat(info.site_quat)            # (nsite, 3, 3)
-    for b in np.unique(bid):
-        sites = np.flatnonzero(bid == b)
-        m = sites.size
-        R_world_body = al.matrix_from_quat(q_world_body[:, b]).reshape(n * 3, 3)
-        # rows j, columns (s, k): R_body_site[s, j, k]
-        M = np.ascontiguousarray(R_body_site[sites].transpose(1, 0, 2)).reshape(3, m * 3)
-        R = (R_world_body @ M).reshape(n, 3, m, 3)
-        P = (R_world_body @ np.ascontiguousarray(info.site_pos[sites].T)).reshape(n, 3, m)
-        P += p_world_body[:, b, :, None]
-        yield sites, P, R
-
-
 def site_poses(info: ModelInfo, p_world_body: np.ndarray,
                q_world_body: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Every site's world pose, ``T_world_site = T_world_body @ T_body_site``.
+
+    Evaluated as its rotation part ``R_world_site = R_world_body R_body_site`` and translation
+    part ``p_world_site = R_world_body p_body_site + p_world_body``, with
+    ``R_world_body = matrix_from_quat(q_world_body)`` and ``R_body_site =
+    matrix_from_quat(site_quat)``. Each site costs two matrix products over all steps at once,
+    ``(n·3, 3) @ (3, 3)`` and ``(n·3, 3) @ (3,)``, never one small product per step.
 
     Parameters
     ----------
@@ -158,11 +131,19 @@ def site_poses(info: ModelInfo, p_world_body: np.ndarray,
         MuJoCo ``site_xmat`` (columns = site axes in world coordinates).
     """
     n = p_world_body.shape[0]
-    p_out = np.empty((n, info.nsite, 3))
-    R_out = np.empty((n, info.nsite, 3, 3))
-    for sites, P, R in site_blocks(info, p_world_body, q_world_body):
-        p_out[:, sites] = P.transpose(0, 2, 1)
-        R_out[:, sites] = R.transpose(0, 2, 1, 3)
+    ns = info.nsite
+    p_out = np.empty((n, ns, 3))
+    R_out = np.empty((n, ns, 3, 3))
+    if ns == 0:
+        return p_out, R_out
+    bid = np.asarray(info.site_bodyid, dtype=np.int64)
+    R_body_site = al.matrix_from_quat(info.site_quat)            # (nsite, 3, 3)
+    for b in np.unique(bid):
+        R_world_body = al.matrix_from_quat(q_world_body[:, b]).reshape(n * 3, 3)
+        p_world_body_b = p_world_body[:, b]
+        for s in np.flatnonzero(bid == b):
+            R_out[:, s] = (R_world_body @ R_body_site[s]).reshape(n, 3, 3)
+            p_out[:, s] = (R_world_body @ info.site_pos[s]).reshape(n, 3) + p_world_body_b
     return p_out, R_out
 
 

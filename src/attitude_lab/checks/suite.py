@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 
 import attitude_lab as al
-from attitude_lab.checks.kinematics import forward_kinematics, site_blocks
+from attitude_lab.checks.kinematics import forward_kinematics, site_poses
 from attitude_lab.checks.report import ChunkCheck
 from attitude_lab.checks.tolerances import (
     DRIFT_FIRST_ORDER_TOL,
@@ -155,14 +155,9 @@ def check_forward_kinematics(info: ModelInfo, chunk: Chunk, tol: dict | None = N
                 _not_applicable("fk_site_rot", "T_world_body @ T_body_site vs site_xmat",
                                 tolerance("fk_site_rot", tol), n, "the model has no sites")]
         return out
-    site_pos_err = np.empty((n, info.nsite))
-    site_rot_err = np.empty((n, info.nsite))
-    for sites, P, R in site_blocks(info, p_body, q_body):
-        # P[k, i, s], R[k, i, s, j] (see site_blocks): compare in that layout
-        dp = P - chunk.site_xpos[:, sites].transpose(0, 2, 1)
-        site_pos_err[:, sites] = np.sqrt(np.einsum("kis,kis->ks", dp, dp))
-        dR = R - chunk.site_xmat[:, sites].transpose(0, 2, 1, 3)
-        site_rot_err[:, sites] = np.sqrt(np.einsum("kisj,kisj->ks", dR, dR))
+    p_site, R_site = site_poses(info, p_body, q_body)
+    site_pos_err = _norm3(p_site - chunk.site_xpos)
+    site_rot_err = matrix_error(R_site, chunk.site_xmat)
     sitems = list(info.site_names)
     out += [
         _result("fk_site_pos", "T_world_body @ T_body_site vs MuJoCo site_xpos (every site)",
