@@ -210,9 +210,11 @@ def check_propagation(info: ModelInfo, chunk: Chunk, tol: dict | None = None,
     omega_mean = 0.5 * (chunk.qvel[:, idx3] + omega_next)
     q_pred = al.quat_integrate(q_k, omega_mean, info.timestep, frame="body")
     t = tol.get(name, PROPAGATION_RK4_TOL) if tol else PROPAGATION_RK4_TOL
-    return [_result(name, f"{desc} — {info.integrator}: MuJoCo's Lie-group Runge-Kutta "
-                    "(RKMK4) uses stage velocities not captured; compared with exp of the mean "
-                    "omega, O(dt^3) mismatch expected, informational", t,
+    why = ("MuJoCo 4's Lie-group Runge-Kutta (RKMK4) uses stage velocities the chunk does "
+           "not hold" if info.integrator == "rk4" else
+           f"the {info.integrator!r} integrator is not a single exponential update")
+    return [_result(name, f"{desc} — {info.integrator}: {why}; compared with exp of the mean "
+                    "of omega_k and omega_k+1, mismatch expected, informational", t,
                     quat_error(q_pred, q_next), items, informational=True)]
 
 
