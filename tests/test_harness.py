@@ -99,12 +99,13 @@ def test_matches_plain_mj_step_loop(path):
     np.testing.assert_array_equal(chunks[-1].qpos_next[-1], d.qpos)
 
 
-def test_rollout_and_loop_are_bit_identical():
+@pytest.mark.parametrize("integrator", ["implicitfast", "euler", "rk4"])
+def test_rollout_and_loop_are_bit_identical(integrator):
     model, name = load_model("quadrotor")
     a = _collect(Simulation(model, name=name, keyframe="hover", policy=RandomPolicy(1),
-                            chunk_size=64), 300)
+                            chunk_size=64, integrator=integrator), 300)
     sim_b = Simulation(model, name=name, keyframe="hover", policy=Feedback(RandomPolicy(1)),
-                       chunk_size=64)
+                       chunk_size=64, integrator=integrator)
     b = _collect(sim_b, 300)
     assert sim_b.policy.calls == 300
     for f in ("qpos", "qvel", "ctrl", "sensordata", "xquat", "xmat", "site_xmat"):
