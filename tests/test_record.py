@@ -225,6 +225,22 @@ def test_inspect_recomputes_with_the_current_math(tmp_path, capsys, monkeypatch)
     assert "FAIL" in out and "DISAGREES" in out
 
 
+def test_diverged_run_is_recorded_and_inspected(tmp_path, capsys):
+    path = tmp_path / "d.rrd"
+    assert main(["run", str(ROOT / "tests/models/diverges.xml"), "--keyframe", "stretched",
+                 "--save", str(path)]) == 1
+    capsys.readouterr()
+    rec = read_recording(path)
+    assert rec.properties["status"] == "diverged" and "step 18" in rec.properties["reason"]
+    assert sum(len(c) for c in rec.chunks) == 18          # everything before the blow-up
+    texts = [v[0] for r in _temporal(path)["/events"]
+             for v in r.column("TextLog:text").to_pylist()]
+    assert any(t.startswith("simulation diverged") for t in texts), texts
+    assert main(["inspect", str(path)]) == 1
+    out = capsys.readouterr().out
+    assert "divergence" in out and "agrees with the report stored" in out
+
+
 # ---------------------------------------------------------------------- what is in the file
 def test_properties_are_in_the_file(quad):
     path, report, _, sim = quad

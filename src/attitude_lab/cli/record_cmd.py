@@ -162,7 +162,7 @@ def cmd_inspect(args: argparse.Namespace) -> int:
         console.print("[yellow]no report stored in the recording (the run did not finish); "
                       "nothing to compare with[/yellow]")
     elif agrees:
-        what = "partial report" if status != "complete" else "report"
+        what = "partial report" if status == "interrupted" else "report"
         console.print(f"re-check agrees with the {what} stored in the recording "
                       f"({len(report.checks)} checks, {report.steps} steps, bit-identical)",
                       highlight=False)

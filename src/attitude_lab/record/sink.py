@@ -696,9 +696,13 @@ class RerunSink:
             return None
         self._wait()
         verdict = "passed" if report.passed else "FAILED"
+        diverged = report.info.get("diverged")
+        if diverged:
+            self._event_at_end("CRITICAL", f"simulation diverged: {diverged.get('message', '')}")
         self._event_at_end("INFO" if report.passed else "ERROR",
                            f"run finished after {report.steps} steps: {verdict}")
-        self._send_properties(status="complete", report=report)
+        self._send_properties(status="diverged" if diverged else "complete", report=report,
+                              reason=diverged.get("message") if diverged else None)
         self._close()
         return f"recording {self._where()}" + self._size_note()
 
@@ -713,6 +717,10 @@ class RerunSink:
             self._wait()          # the chunk in flight completes: it is in the file
         except Exception:         # its error must not hide the interruption
             pass
+        if self._pool is not None:
+            # also a chunk submitted just as the interruption arrived (its future may never
+            # have reached self._pending)
+            self._pool.shutdown(wait=True)
         self._event_at_end("CRITICAL", f"run stopped: {reason}")
         partial = self._builder.finish({"partial": True, "reason": reason})
         self._send_properties(status="interrupted", report=partial, reason=reason)
