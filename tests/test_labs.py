@@ -214,3 +214,41 @@ def test_closed_loop_flight_fails_a_destabilising_controller(runs, tmp_path):
     assert loop.name.startswith("closed loop") and loop.status == "failed"
     assert "flight 1: start" in loop.feedback and "needed <= 1°" in loop.feedback
     assert res.outcomes[1].mistake == "positive_feedback"
+
+
+def test_gradescope_package_and_run_autograder(tmp_path):
+    out = _cli("lab", "package", "04", "gs", cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    gs = tmp_path / "gs"
+    for name in ("setup.sh", "run_autograder"):
+        f = gs / name
+        assert f.is_file() and f.stat().st_mode & 0o111
+        assert subprocess.run(["bash", "-n", str(f)]).returncode == 0
+    proj = gs / "attitude-lab"
+    assert (proj / "pyproject.toml").is_file() and (proj / "labs" / "04_quaternion_algebra"
+                                                    / "checks.py").is_file()
+    assert (proj / "models" / "quadrotor" / "quadrotor.xml").is_file()
+    assert not list(proj.rglob("__pycache__"))
+    again = _cli("lab", "package", "04", "gs", cwd=tmp_path)
+    assert again.returncode == 2  # never overwrites
+
+    ag = tmp_path / "ag"
+    (ag / "submission").mkdir(parents=True)
+    env = {"AUTOGRADER_ROOT": str(ag), "ATTITUDE_LAB": str(Path(sys.executable).parent
+                                                           / "attitude-lab"),
+           "PATH": "/usr/bin:/bin"}
+
+    def autograde() -> dict:
+        r = subprocess.run([str(gs / "run_autograder")], env=env, capture_output=True,
+                           text=True, timeout=120)
+        assert r.returncode == 0, r.stderr
+        return json.loads((ag / "results" / "results.json").read_text())
+
+    res = autograde()  # nothing submitted
+    assert res["score"] == 0 and "No submission" in res["output"]
+    (ag / "submission" / "starter.py").write_text((SUBS / "lab04_buggy.py").read_text())
+    res = autograde()
+    assert 0 < res["score"] < res["max_score"] == 10 and len(res["tests"]) == 6
+    (ag / "submission" / "starter.py").write_text((SUBS / "hostile_files.py").read_text())
+    res = autograde()
+    assert res["score"] == 0 and res["max_score"] == 10

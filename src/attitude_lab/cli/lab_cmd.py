@@ -1,5 +1,5 @@
-"""``attitude-lab lab list``, ``attitude-lab lab start NN [DIR]`` and
-``attitude-lab grade NN FILE.py [...]``.
+"""``attitude-lab lab list``, ``attitude-lab lab start NN [DIR]``,
+``attitude-lab lab package NN DIR`` (Gradescope) and ``attitude-lab grade NN FILE.py [...]``.
 
 ``grade`` prints per-check results and the score of every file; ``--results`` writes
 Gradescope's ``results.json`` (one file only), ``--csv`` one row per file, ``--record`` a
@@ -30,6 +30,14 @@ def register(subparsers: Any) -> None:
     st.add_argument("lab", metavar="NN", help="lab number, e.g. 01")
     st.add_argument("dir", nargs="?", default=None, metavar="DIR", help="working folder")
     st.set_defaults(func=cmd_start)
+    pk = sub.add_parser("package", help="write a Gradescope autograder folder for a lab",
+                        description="Write DIR with setup.sh, run_autograder and a copy of "
+                        "the project; zip DIR's contents and upload them to Gradescope.")
+    pk.add_argument("lab", metavar="NN", help="lab number")
+    pk.add_argument("dir", metavar="DIR", help="new (or empty) folder")
+    pk.add_argument("--timeout", type=float, default=10.0, metavar="S",
+                    help="wall-clock seconds per check (default 10)")
+    pk.set_defaults(func=cmd_package)
     lab.set_defaults(func=lambda args: (lab.print_help(), 2)[1])
 
     gr = subparsers.add_parser(
@@ -96,6 +104,21 @@ def cmd_start(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_package(args: argparse.Namespace) -> int:
+    from attitude_lab.errors import UsageError
+    from attitude_lab.grading.gradescope import package
+    from attitude_lab.grading.labs import find_lab
+
+    if args.timeout <= 0:
+        raise UsageError("--timeout must be positive")
+    lab = find_lab(args.lab)
+    for p in package(lab, args.dir, timeout=args.timeout):
+        print(f"wrote {p}")
+    print(f"Upload: cd {args.dir} && zip -r ../lab{lab.id}-autograder.zip . "
+          "(then Gradescope > Configure Autograder > Zip file upload)")
+    return 0
+
+
 def cmd_grade(args: argparse.Namespace) -> int:
     from attitude_lab.errors import UsageError
     from attitude_lab.grading import grader
@@ -149,7 +172,7 @@ def _record(path: str, run: Any, res: Any) -> str:
         if check.ghost is None:
             continue
         g = check.ghost
-        outs = outcome.outputs or [None] * len(check.cases)
+        outs = outcome.outputs or [None] * len(getattr(check, "cases", [None]))
         q_student = g.to_quat(outs)
         return write_ghost(path, body=g.body, time=g.time, q_reference=g.q_world_body,
                            p_reference=g.p_world_body, q_student=q_student,

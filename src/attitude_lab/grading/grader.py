@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import csv
 import json
-import math
 import os
 import secrets
 import time
@@ -219,7 +218,3 @@ def _atomic_write(path: Path, text: str) -> None:
     except OSError as e:
         raise UsageError(f"cannot write {path}: {e.strerror or e}") from None
 
-
-def finite(x: float) -> float:
-    """``x`` or 0.0 when not finite (scores are always finite)."""
-    return x if math.isfinite(x) else 0.0
