@@ -47,24 +47,26 @@ class _Feedback:
         return self.ctrl
 
 
-def bare(model: mujoco.MjModel, key: int, n: int) -> float:
+def bare(model: mujoco.MjModel, key: int, n: int) -> tuple[float, float]:
+    """(wall, CPU) seconds of the bare loop."""
     d = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, d, key)
     step = mujoco.mj_step
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for _ in range(n):
         step(model, d)
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, time.process_time() - c0
 
 
 def checked(model: mujoco.MjModel, name: str, key: str, n: int,
-            feedback: bool = False) -> tuple[float, bool]:
+            feedback: bool = False) -> tuple[float, float, bool]:
+    """(wall, CPU of all threads) seconds of a checked run, and whether it passed."""
     sim = Simulation(model, name=name, keyframe=key)
     if feedback:
         sim.set_policy(_Feedback(sim.data.ctrl.copy()))
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     report = execute(sim, n)
-    return time.perf_counter() - t0, report.passed
+    return time.perf_counter() - t0, time.process_time() - c0, report.passed
 
 
 def _child_memory(n: int) -> None:
@@ -106,28 +108,31 @@ def main() -> int:
 
     n = args.steps
     print(f"bench_sim: {n} steps, best of {args.repeat}")
-    print(f"{'model':<10} {'bare':>8} {'checked':>8} {'ratio':>6} {'bare/s':>10} "
-          f"{'checked/s':>10} {'feedback/s':>10} {'ratio':>6}  checks")
+    print(f"{'model':<10} {'bare':>8} {'checked':>8} {'ratio':>6} {'cpu ratio':>9} "
+          f"{'bare/s':>10} {'checked/s':>10} {'feedback/s':>10}  checks")
     ok = True
     for name, key in CASES:
         model, _ = load_model(name)
         sim_model = Simulation(model, name=name, keyframe=key).model   # same options
         k = [model.key(i).name for i in range(model.nkey)].index(key)
         # interleaved, best of the repeats: a busy machine slows both sides alike
-        tbs, runs = [], []
+        bares, runs = [], []
         for _ in range(args.repeat):
-            tbs.append(bare(sim_model, k, n))
+            bares.append(bare(sim_model, k, n))
             runs.append(checked(model, name, key, n))
-        tb = min(tbs)
-        tc = min(t for t, _ in runs)
-        passed = all(p for _, p in runs)
-        tf, _ = min(checked(model, name, key, n, feedback=True) for _ in range(args.repeat))
+        tb, cb = min(t for t, _ in bares), min(c for _, c in bares)
+        tc, cc = min(r[0] for r in runs), min(r[1] for r in runs)
+        passed = all(r[2] for r in runs)
+        tf = min(checked(model, name, key, n, feedback=True)[0] for _ in range(args.repeat))
         ratio = tc / tb
         if name == "free_body":
             ok = ratio <= TARGET_RATIO
-        print(f"{name:<10} {tb:>7.3f}s {tc:>7.3f}s {ratio:>6.2f} {n / tb:>10,.0f} "
-              f"{n / tc:>10,.0f} {n / tf:>10,.0f} {tf / tb:>6.2f}  "
+        print(f"{name:<10} {tb:>7.3f}s {tc:>7.3f}s {ratio:>6.2f} {cc / cb:>9.2f} "
+              f"{n / tb:>10,.0f} {n / tc:>10,.0f} {n / tf:>10,.0f}  "
               f"{'passed' if passed else 'FAILED'}")
+    print("ratio: wall time checked / bare (the goal); cpu ratio: CPU time of all threads, "
+          "i.e. the work done (the simulation thread overlaps the checks only when a second "
+          "core is free)")
     print(f"target: checked free body <= {TARGET_RATIO}x bare -> {'met' if ok else 'NOT met'}")
 
     if args.long_steps:

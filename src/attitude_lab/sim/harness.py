@@ -599,12 +599,12 @@ class Simulation:
                      qpos_next=buf.qpos_next[:n], qvel_next=buf.qvel_next[:n])
 
     def _first_bad(self, buf: _Buffers, n: int) -> int | None:
-        """Index of the first row whose step produced a non-finite state or sensor value."""
-        bad = ~np.isfinite(buf.state[1:n + 1]).all(axis=1)
-        bad |= ~np.isfinite(buf.sens[:n]).all(axis=1)
-        if bad.any():
-            return int(np.argmax(bad))
-        return None
+        """Index of the first row whose step produced a non-finite state (the sensors are
+        functions of the state; MuJoCo's warnings catch the rest)."""
+        rows = buf.state[1:n + 1]
+        if np.isfinite(rows).all():   # the common case: one pass, no per-row work
+            return None
+        return int(np.argmax(~np.isfinite(rows).all(axis=1)))
 
     def _warning_text(self, counts: np.ndarray) -> str:
         names = [w.name for w in sorted(
@@ -667,8 +667,7 @@ class Simulation:
                         bad = done if bad is None else min(bad, done)
                 if bad is not None:
                     why = []
-                    if not (np.isfinite(buf.state[bad + 1]).all()
-                            and np.isfinite(buf.sens[bad]).all()):
+                    if not np.isfinite(buf.state[bad + 1]).all():
                         why.append("the state became NaN/Inf")
                     if warnings.any():
                         text = f" ({messages[0].strip()})" if messages else ""
