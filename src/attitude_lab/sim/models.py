@@ -158,7 +158,10 @@ def load_model(name_or_path: str | os.PathLike) -> tuple[mujoco.MjModel, str]:
     except (ValueError, RuntimeError) as e:
         raise ModelError(_mujoco_message(path, e)) from None
     bundled = _bundled()
-    name = next((n for n, p in bundled.items() if p.resolve() == path.resolve()), path.stem)
+    name = next((n for n, p in bundled.items() if p.resolve() == path.resolve()), None)
+    if name is None:
+        # models/<name>/scene.xml -> "<name>_scene"; any other file -> its stem
+        name = f"{path.parent.name}_scene" if path.stem == "scene" else path.stem
     check_movable(model, str(path))
     remember_spec(model, spec)
     return model, name
