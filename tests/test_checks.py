@@ -237,3 +237,9 @@ def test_tolerance_override_and_names_are_stable():
                      "euler_zyx_near_lock", "angular_momentum_drift", "kinetic_energy_drift"]
     tight = {x.name: x for x in run_all(sim.info, c, tolerances={"matrix_from_quat": 0.0})}
     assert tight["matrix_from_quat"].tolerance == 0.0
+
+
+def test_mocap_bodies_moved_by_a_keyframe_pass_fk():
+    report, _, _ = _checked(str(MODELS / "mocap_target.xml"), 200, keyframe="moved")
+    assert report.passed
+    assert report.check("fk_body_pos").samples == 200

@@ -47,7 +47,9 @@ def reference_qpos(info: ModelInfo) -> np.ndarray:
     return np.asarray(q0, dtype=np.float64)
 
 
-def forward_kinematics(info: ModelInfo, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def forward_kinematics(info: ModelInfo, qpos: np.ndarray, *,
+                       mocap_xpos: np.ndarray | None = None,
+                       mocap_xquat: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Every body's world pose from joint positions.
 
     Parameters
@@ -55,6 +57,10 @@ def forward_kinematics(info: ModelInfo, qpos: np.ndarray) -> tuple[np.ndarray, n
     info : ModelInfo
     qpos : (n, nq) array
         Joint positions (free/ball quaternions (w, x, y, z)).
+    mocap_xpos, mocap_xquat : (n, nbody, 3), (n, nbody, 4) arrays, optional
+        World poses to take for mocap bodies (``info.body_mocapid >= 0``): their pose is set
+        by ``data.mocap_pos/quat``, not by ``qpos`` (default: ``body_pos/quat``, their pose
+        after a reset). Their descendants are then computed as usual.
 
     Returns
     -------
@@ -70,9 +76,14 @@ def forward_kinematics(info: ModelInfo, qpos: np.ndarray) -> tuple[np.ndarray, n
     p_world = np.zeros((n, nb, 3))
     q_world = np.zeros((n, nb, 4))
     q_world[:, 0, 0] = 1.0
+    mocap = np.asarray(getattr(info, "body_mocapid", np.full(nb, -1)))
     for b in range(1, nb):
         par = int(info.body_parentid[b])
         ja, jn = int(info.body_jntadr[b]), int(info.body_jntnum[b])
+        if mocap.shape == (nb,) and mocap[b] >= 0 and mocap_xpos is not None:
+            p_world[:, b] = mocap_xpos[:, b]
+            q_world[:, b] = al.quat_normalize(mocap_xquat[:, b])
+            continue
         if jn and int(info.jnt_type[ja]) == JOINT_FREE:
             # a free joint sets the pose outright (the parent and body_pos/quat drop out)
             q_b, p_b = q_world[:, 0], p_world[:, 0]

@@ -136,7 +136,9 @@ def check_forward_kinematics(info: ModelInfo, chunk: Chunk, tol: dict | None = N
     ``fk_body_rot`` is the worse of the quaternion (up to sign) and rotation-matrix
     differences; positions are Euclidean distances in metres.
     """
-    p_body, q_body = forward_kinematics(info, chunk.qpos)
+    # mocap bodies' poses are inputs (data.mocap_pos/quat), not functions of qpos
+    p_body, q_body = forward_kinematics(info, chunk.qpos, mocap_xpos=chunk.xpos,
+                                        mocap_xquat=chunk.xquat)
     items = _body_items(info)
     pos_err = _norm3(p_body[:, 1:] - chunk.xpos[:, 1:])
     # the quaternion is compared; check (a) ties MuJoCo's xmat to its xquat every step

@@ -151,9 +151,10 @@ def extract_model_info(model: mujoco.MjModel, name: str, *,
     ModelInfo
         See :class:`attitude_lab.sim.capture.ModelInfo`. Two extra attributes are attached
         (as dataclass fields once ``ModelInfo`` declares them): ``qpos0`` ``(nq,)``, the
-        reference configuration (hinge/slide joints rotate/translate by ``qpos - qpos0``), and
+        reference configuration (hinge/slide joints rotate/translate by ``qpos - qpos0``),
         ``torque_free`` / ``torque_free_reason`` (whether angular momentum and kinetic energy
-        must be conserved).
+        must be conserved) and ``body_mocapid`` ``(nbody,)`` (>= 0 for mocap bodies, whose
+        pose is an input, not a function of ``qpos``).
     """
     O = mujoco.mjtObj
     xml = model_xml(model, spec)
@@ -229,7 +230,8 @@ def extract_model_info(model: mujoco.MjModel, name: str, *,
         xml=xml,
     )
     extras = {"qpos0": model.qpos0.astype(np.float64), "torque_free": torque_free,
-              "torque_free_reason": reason}
+              "torque_free_reason": reason,
+              "body_mocapid": model.body_mocapid.astype(np.int64)}
     declared = {f.name for f in fields(ModelInfo)}
     kw.update({k: v for k, v in extras.items() if k in declared})
     info = ModelInfo(**kw)
