@@ -325,3 +325,22 @@ def test_execute_reports_divergence():
     assert not report.passed and report.steps == sink.rows == 18
     assert report.info["diverged"]["step"] == 18
     assert report.check("divergence").step == 18 and sink.finished is report
+
+
+@pytest.mark.parametrize("mode", ["rollout", "loop"])
+def test_keyframe_mocap_pose_is_simulated_and_captured(mode):
+    """mocap_pos/quat are not in mjSTATE_FULLPHYSICS: the harness must carry them itself."""
+    model, name = load_model(MODELS / "mocap_target.xml")
+    pol = RandomPolicy(0) if mode == "rollout" else Feedback(RandomPolicy(0))
+    sim = Simulation(model, name=name, keyframe="moved", policy=pol, chunk_size=16)
+    chunks = _collect(sim, 40)
+    target = model.body("target").id
+    xpos = _concat(chunks, "xpos")[:, target]
+    np.testing.assert_array_equal(xpos, np.tile(model.key_mpos[0], (40, 1)))
+    d = mujoco.MjData(sim.model)
+    d.mocap_pos[:] = model.key_mpos
+    d.mocap_quat[:] = model.key_mquat
+    d.qpos[:] = chunks[-1].qpos[-1]
+    mujoco.mj_kinematics(sim.model, d)
+    np.testing.assert_array_equal(chunks[-1].xquat[-1], d.xquat)
+    np.testing.assert_array_equal(chunks[-1].site_xmat[-1], d.site_xmat.reshape(-1, 3, 3))

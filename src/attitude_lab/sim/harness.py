@@ -64,6 +64,10 @@ INTEGRATORS: dict[str, int] = {
 _INTEGRATOR_NAMES = {v: k for k, v in INTEGRATORS.items()}
 
 _STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
+# Inputs that are not part of FULLPHYSICS but that a keyframe sets: passed to rollout with
+# the controls (constant over the run) and set before the Python loop.
+_INPUT_SPEC = mujoco.mjtState.mjSTATE_MOCAP_POS | mujoco.mjtState.mjSTATE_MOCAP_QUAT
+_CONTROL_SPEC = mujoco.mjtState.mjSTATE_CTRL | _INPUT_SPEC
 _CAPTURE_PREFIX = "_attitude_lab_capture_"
 
 # Scales of random initial velocities for ``random_state=True`` (validate): large enough to
@@ -315,6 +319,9 @@ class _Buffers:
         self.state = np.empty((c + 1, nstate))
         self.sens = np.empty((c, max(nsens, 1)))
         self.ctrl = np.zeros((c, model.nu))
+        # rollout's control rows: [ctrl | mocap_pos | mocap_quat]
+        ncontrol = mujoco.mj_stateSize(model, _CONTROL_SPEC)
+        self.control = self.ctrl if ncontrol == model.nu else np.zeros((c, ncontrol))
         self.step = np.empty(c, dtype=np.int64)
         self.time = np.empty(c)
         self.qpos, self.qpos_next = np.empty((c, nq)), np.empty((c, nq))
@@ -523,21 +530,31 @@ class Simulation:
         mujoco.mj_getState(self.model, self.data, st, _STATE_SPEC)
         return st
 
+    def _inputs(self) -> np.ndarray:
+        """mocap_pos/mocap_quat of ``data`` (set by the keyframe), as an _INPUT_SPEC vector."""
+        v = np.empty(mujoco.mj_stateSize(self.model, _INPUT_SPEC))
+        mujoco.mj_getState(self.model, self.data, v, _INPUT_SPEC)
+        return v
+
     def _controls(self, buf: _Buffers, start: int, n: int) -> None:
-        if self.model.nu:
+        nu = self.model.nu
+        if nu:
             c = np.asarray(self.policy.open_loop(start, n, self.model.opt.timestep),
                            dtype=np.float64)
-            if c.shape != (n, self.model.nu):
+            if c.shape != (n, nu):
                 raise ValueError(f"policy.open_loop returned shape {c.shape}, expected "
-                                 f"({n}, {self.model.nu})")
+                                 f"({n}, {nu})")
             buf.ctrl[:n] = c
+        if buf.control is not buf.ctrl:
+            buf.control[:n, :nu] = buf.ctrl[:n]
+            buf.control[:n, nu:] = self._input_vec
 
     def _rollout(self, buf: _Buffers, n: int) -> np.ndarray:
         cm, cd = self._cm, self._cd
         cd.warning.number[:] = 0
+        control = buf.control[None, :n] if buf.control.shape[1] else None
         mj_rollout.rollout(
-            cm, cd, buf.state[0], buf.ctrl[None, :n] if cm.nu else None,
-            control_spec=mujoco.mjtState.mjSTATE_CTRL, nstep=n,
+            cm, cd, buf.state[0], control, control_spec=_CONTROL_SPEC, nstep=n,
             state=buf.state[None, 1:n + 1], sensordata=buf.sens[None, :n])
         return cd.warning.number.copy()
 
@@ -547,6 +564,7 @@ class Simulation:
         before the first step that raised a MuJoCo warning (``n`` if none)."""
         cm, cd = self._cm, self._cd
         mujoco.mj_setState(cm, cd, buf.state[0], _STATE_SPEC)
+        mujoco.mj_setState(cm, cd, self._input_vec, _INPUT_SPEC)
         cd.warning.number[:] = 0
         nus = self._nus
         qpos, qvel = cd.qpos, cd.qvel
@@ -640,6 +658,7 @@ class Simulation:
         starts = list(range(self.step, self.step + n_steps, self.chunk_size))
         end = self.step + n_steps
         state = self.initial_state()
+        self._input_vec = self._inputs()
         pending: tuple[_Job, _Buffers, int, int] | None = None
         # MuJoCo prints warnings itself; collect them into our one message instead
         messages: list[str] = []
