@@ -164,12 +164,30 @@ def test_sparse_rows_are_stored_where_the_redundancy_breaks(tmp_path):
     chunks[1].qpos_next[17] += 1e-9          # break qpos_next[k] == qpos[k+1]
     chunks[2].qvel_next[5, 2] = -0.0 if chunks[2].qvel_next[5, 2] == 0 else np.nan
     chunks[0].xquat[3, 0] = [-1.0, 0.0, 0.0, 0.0]   # world body not the identity pose
+    assert 0 in sc.aligned_sites(sim.info)          # site 0 ("imu") has the body's axes
+    chunks[1].site_xpos[30, 2, 1] += 1e-12          # site poses MuJoCo would not produce
+    chunks[2].site_xmat[40, 0, 0, 1] = 0.5
     path = tmp_path / "sparse.rrd"
     sink = RerunSink(sim.info, {}, save=path)
     for c in chunks:
         sink.add(c, [])
     sink.finish(Report(sim.info.name, 300, []))
     _assert_same_chunks(chunks, list(read_recording(path).chunks))
+
+
+def test_rebuilt_site_poses_are_verified(tmp_path, monkeypatch):
+    """If the reader's rebuild of the site poses were off by a bit, reading fails."""
+    path, _, _, _ = _record(tmp_path, "free_body", "spin_intermediate", steps=300)
+    right = sc.predict_sites
+
+    def off_by_one_ulp(info, xpos, xmat):
+        pos, mat = right(info, xpos, xmat)
+        pos[5, 1, 0] = np.nextafter(pos[5, 1, 0], np.inf)
+        return pos, mat
+
+    monkeypatch.setattr(sc, "predict_sites", off_by_one_ulp)
+    with pytest.raises(RecordingError, match="cannot be rebuilt bit-exactly"):
+        list(read_recording(path).chunks)
 
 
 # ------------------------------------------------------------------------------- inspect

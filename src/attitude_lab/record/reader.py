@@ -245,7 +245,7 @@ class RawChunks:
         """One rerun chunk -> per-field row lists (dense arrays, sparse rows as lists)."""
         out: dict[str, Any] = {"step": rb.column(sc.TIMELINE_STEP).to_numpy().astype(np.int64)}
         names = set(rb.schema.names)
-        for f in (sc.DENSE_FIELD, sc.WORLD_FIELD, *sc.NEXT_FIELDS, sc.CHECKSUM_FIELD):
+        for f in (*sc.CHECKSUM_PARTS, sc.CHECKSUM_FIELD):
             comp = sc.raw_component(f)
             if comp not in names:
                 continue
@@ -272,13 +272,19 @@ class RawChunks:
         merged = _concat_rows(pending, n)
         stored = [merged[f][0] if f in merged else np.zeros((0,))
                   for f in sc.CHECKSUM_PARTS]
-        got = sc.checksum(stored, n)
-        if not np.array_equal(got, want):
-            steps = merged["step"]
-            raise RecordingError(
-                f"{self.path}: corrupt recording: the MuJoCo data of steps "
-                f"{int(steps[0])}-{int(steps[-1])} does not match its checksum")
-        return self._to_chunk(merged, n)
+        k = 2 * len(stored)
+        steps = merged["step"]
+        where = f"steps {int(steps[0])}-{int(steps[-1])}"
+        if want.shape[0] != k + 2 * len(sc.CHECKSUM_REBUILT) + 1 or not np.array_equal(
+                sc.checksum(stored, n)[:k], want[:k]):
+            raise RecordingError(f"{self.path}: corrupt recording: the MuJoCo data of "
+                                 f"{where} does not match its checksum")
+        chunk = self._to_chunk(merged, n)
+        rebuilt = sc.checksum([getattr(chunk, f) for f in sc.CHECKSUM_REBUILT], n)
+        if not np.array_equal(rebuilt[:-1], want[k:-1]):
+            raise RecordingError(f"{self.path}: the site poses of {where} cannot be rebuilt "
+                                 f"bit-exactly here (NumPy differs from the writer's?)")
+        return chunk
 
     def _to_chunk(self, m: dict[str, Any], n: int) -> Chunk:
         info = self.info
@@ -327,6 +333,20 @@ class RawChunks:
             elif base.shape[1] and n:
                 raise RecordingError(f"{self.path}: corrupt recording: no {f} of the last row")
             nexts[f] = out
+        # site poses: rebuilt from the body poses, then the stored exceptions
+        site_xpos, aligned_xmat = sc.predict_sites(info, body["xpos"],
+                                                   body["xmat"].reshape(n, nb, 3, 3))
+        vals, rows = sparse(sc.SITE_POS_FIELD)
+        if rows.any():
+            site_xpos[rows] = vals.reshape(-1, ns, 3)
+        aligned = sc.aligned_sites(info)
+        site_xmat = np.empty((n, ns, 3, 3))
+        vals, rows = sparse(sc.SITE_MAT_FIELD)
+        if rows.any():
+            aligned_xmat[rows] = vals.reshape(-1, aligned.size, 3, 3)
+        site_xmat[:, aligned] = aligned_xmat
+        free = np.setdiff1d(np.arange(ns), aligned)
+        site_xmat[:, free] = cols["site_xmat_free"].reshape(n, free.size, 3, 3)
         return Chunk(
             step=np.ascontiguousarray(m["step"], dtype=np.int64),
             time=np.ascontiguousarray(cols["time"][:, 0], dtype=np.float64),
@@ -334,8 +354,7 @@ class RawChunks:
             ctrl=arr(cols["ctrl"], info.nu),
             sensordata=arr(cols["sensordata"], cols["sensordata"].shape[1]),
             xpos=body["xpos"], xquat=body["xquat"], xmat=body["xmat"].reshape(n, nb, 3, 3),
-            site_xpos=arr(cols["site_xpos"], ns, 3),
-            site_xmat=arr(cols["site_xmat"], ns, 3, 3),
+            site_xpos=site_xpos, site_xmat=site_xmat,
             qpos_next=nexts["qpos_next"], qvel_next=nexts["qvel_next"],
         )
 

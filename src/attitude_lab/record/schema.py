@@ -36,7 +36,10 @@ where the value is implied), losslessly:
 - ``qpos_next[k]``/``qvel_next[k]`` are stored only where they differ bitwise from row
   ``k+1``'s ``qpos``/``qvel`` (always on a chunk's last row);
 - the world body (index 0) is stored only where its ``xpos/xquat/xmat`` differ bitwise from
-  (0, 0, 0), (1, 0, 0, 0) and the identity.
+  (0, 0, 0), (1, 0, 0, 0) and the identity;
+- site poses are rebuilt from the body poses (:func:`predict_sites`: ``site_xpos`` always,
+  ``site_xmat`` of sites aligned with their body) and stored only on rows where that
+  differs bitwise from MuJoCo's.
 
 The first row of every written chunk carries ``MujocoState:checksum``: per stored array, the
 wrapping sum and the XOR of its float64 bit patterns, and the chunk's row count, so that a
@@ -81,25 +84,69 @@ def raw_component(field: str) -> str:
 
 
 #: Chunk fields packed, in this order, into one (n, W) float64 matrix ``MujocoState:dense``
-#: (for xpos/xquat/xmat: bodies 1..nbody-1; the world body is stored sparsely).
+#: (for xpos/xquat/xmat: bodies 1..nbody-1, the world body is stored sparsely;
+#: ``site_xmat_free``: only the sites whose orientation differs from their body's, see
+#: :func:`predict_sites`).
 DENSE_FIELDS = ("time", "qpos", "qvel", "ctrl", "sensordata", "xpos", "xquat", "xmat",
-                "site_xpos", "site_xmat")
+                "site_xmat_free")
 DENSE_FIELD = "dense"
 #: Chunk fields stored sparsely (see module docstring).
 NEXT_FIELDS = ("qpos_next", "qvel_next")
 WORLD_FIELD = "world_kinematics"     # sparse (16,) = xpos(3), xquat(4), xmat(9) of body 0
-CHECKSUM_FIELD = "checksum"          # (9,) uint64 on a chunk's first row, see checksum()
-#: Arrays covered by the checksum, in order.
-CHECKSUM_PARTS = (DENSE_FIELD, WORLD_FIELD, *NEXT_FIELDS)
+SITE_POS_FIELD = "site_xpos_exceptions"    # sparse (3 * nsite,) rows that predict_sites misses
+SITE_MAT_FIELD = "site_xmat_exceptions"    # sparse (9 * n_aligned,) rows it misses
+CHECKSUM_FIELD = "checksum"          # uint64 on a chunk's first row, see checksum()
+#: Arrays covered by the checksum, in order: as stored, then the full site arrays as
+#: captured (which the reader rebuilds and verifies).
+CHECKSUM_PARTS = (DENSE_FIELD, WORLD_FIELD, *NEXT_FIELDS, SITE_POS_FIELD, SITE_MAT_FIELD)
+CHECKSUM_REBUILT = ("site_xpos", "site_xmat")
+
+
+def aligned_sites(info: Any) -> np.ndarray:
+    """Indices of the sites whose frame has the body's orientation (``site_quat`` exactly
+    (1, 0, 0, 0)): MuJoCo copies the body's ``xmat`` for them."""
+    q = np.asarray(info.site_quat, dtype=np.float64).reshape(-1, 4)
+    return np.flatnonzero(np.all(q == np.array([1.0, 0.0, 0.0, 0.0]), axis=1))
+
+
+def predict_sites(info: Any, xpos: np.ndarray, xmat: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """MuJoCo's site poses from its body poses, with MuJoCo's own operation order.
+
+    ``site_xpos = xpos[b] + xmat[b] @ site_pos`` evaluated as ``mju_mulMatVec3`` then
+    ``mju_addTo3`` do (row by row, left to right), and ``site_xmat = xmat[b]`` for the
+    aligned sites. This reproduces MuJoCo's bits in practice; rows where it does not are
+    stored as exceptions, and the reader verifies the rebuilt arrays against the checksum
+    of the captured ones, so the round trip stays exact either way.
+
+    Parameters
+    ----------
+    xpos : (n, nbody, 3) array
+    xmat : (n, nbody, 3, 3) array
+
+    Returns
+    -------
+    site_xpos : (n, nsite, 3) array
+    site_xmat_aligned : (n, n_aligned, 3, 3) array
+    """
+    sb = np.asarray(info.site_bodyid, dtype=np.int64)
+    p = np.asarray(info.site_pos, dtype=np.float64).reshape(-1, 3)
+    M = xmat[:, sb]
+    pos = np.empty((xpos.shape[0], sb.size, 3))
+    for i in range(3):
+        pos[..., i] = M[..., i, 0] * p[:, 0] + M[..., i, 1] * p[:, 1] + M[..., i, 2] * p[:, 2]
+    pos += xpos[:, sb]
+    return pos, xmat[:, sb[aligned_sites(info)]]
 
 
 def dense_layout(info: Any) -> list[tuple[str, int]]:
     """``[(field, width), ...]`` of the ``MujocoState:dense`` matrix for a model."""
     nsd = int(np.sum(info.sensor_dim)) if len(info.sensor_dim) else 0
     nb1 = info.nbody - 1
+    n_free = info.nsite - aligned_sites(info).size
     return [("time", 1), ("qpos", info.nq), ("qvel", info.nv), ("ctrl", info.nu),
             ("sensordata", nsd), ("xpos", 3 * nb1), ("xquat", 4 * nb1), ("xmat", 9 * nb1),
-            ("site_xpos", 3 * info.nsite), ("site_xmat", 9 * info.nsite)]
+            ("site_xmat_free", 9 * n_free)]
 
 
 WORLD_KINEMATICS = np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0,

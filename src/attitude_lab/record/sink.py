@@ -134,9 +134,10 @@ class _Packed:
     """A chunk's data copied into the recorder's own arrays (views by field name)."""
 
     def __init__(self, step: np.ndarray, dense: np.ndarray, world: np.ndarray,
-                 sparse: dict[str, tuple[np.ndarray, np.ndarray]],
+                 sparse: dict[str, tuple[np.ndarray, np.ndarray]], checksum: np.ndarray,
                  layout: list[tuple[str, int]], nbody: int) -> None:
         self.step, self.dense, self.world, self.sparse = step, dense, world, sparse
+        self.checksum = checksum
         n = step.shape[0]
         cols: dict[str, np.ndarray] = {}
         c = 0
@@ -259,6 +260,8 @@ class RerunSink:
         self.path_stride = max(1, round(PATH_INTERVAL_S / float(info.timestep)))
         self.body_label = [escape(n) for n in info.body_names]
         self._dense_layout = sc.dense_layout(info)
+        self._aligned_sites = sc.aligned_sites(info)
+        self._free_sites = np.setdiff1d(np.arange(info.nsite), self._aligned_sites)
         self._dense_width = sum(w for _, w in self._dense_layout)
 
     def _axis_length(self, body: int) -> float:
@@ -440,24 +443,31 @@ class RerunSink:
 
     def _pack(self, chunk: Any) -> _Packed:
         """Copy what the recording needs out of the (reused) chunk buffers."""
+        info = self.info
         n = len(chunk)
+        site_xpos = np.asarray(chunk.site_xpos, dtype=np.float64).reshape(n, info.nsite, 3)
+        site_xmat = np.asarray(chunk.site_xmat, dtype=np.float64).reshape(n, info.nsite, 3, 3)
         dense = np.empty((n, self._dense_width))
         col = 0
         for f, w in self._dense_layout:
             if w == 0:
                 continue
-            a = np.asarray(getattr(chunk, f), dtype=np.float64)
-            if f in ("xpos", "xquat", "xmat"):
-                a = a[:, 1:]
+            if f == "site_xmat_free":
+                a = site_xmat[:, self._free_sites]
+            else:
+                a = np.asarray(getattr(chunk, f), dtype=np.float64)
+                if f in ("xpos", "xquat", "xmat"):
+                    a = a[:, 1:]
             dense[:, col:col + w] = a.reshape(n, w)
             col += w
+        xpos = np.asarray(chunk.xpos, dtype=np.float64)
+        xmat = np.asarray(chunk.xmat, dtype=np.float64)
         # the world body: stored only where it is not the identity pose (in MuJoCo: never)
-        world = np.concatenate([np.asarray(chunk.xpos, dtype=np.float64)[:, 0],
-                                np.asarray(chunk.xquat, dtype=np.float64)[:, 0],
-                                np.asarray(chunk.xmat, dtype=np.float64)[:, 0].reshape(n, 9)],
-                               axis=1)
+        world = np.concatenate([xpos[:, 0], np.asarray(chunk.xquat, dtype=np.float64)[:, 0],
+                                xmat[:, 0].reshape(n, 9)], axis=1)
+        odd = np.any(_bits(world) != _bits(sc.WORLD_KINEMATICS)[None], axis=1)
+        sparse = {sc.WORLD_FIELD: (world[odd], odd.astype(np.int32))}
         # next state: stored only where it is not the next row's state (always the last row)
-        sparse = {}
         for f, base in (("qpos_next", chunk.qpos), ("qvel_next", chunk.qvel)):
             nxt = np.asarray(getattr(chunk, f), dtype=np.float64).reshape(n, -1)
             base = np.asarray(base, dtype=np.float64).reshape(n, -1)
@@ -465,8 +475,17 @@ class RerunSink:
             if nxt.shape[1]:
                 need[:-1] = np.any(_bits(nxt[:-1]) != _bits(base[1:]), axis=1)
             sparse[f] = (nxt[need], need.astype(np.int32))
-        return _Packed(np.array(chunk.step, dtype=np.int64), dense, world, sparse,
-                       self._dense_layout, self.info.nbody)
+        # site poses: stored only where rebuilding them from the body poses misses a bit
+        pred_pos, pred_mat = sc.predict_sites(info, xpos, xmat)
+        for f, got, want in ((sc.SITE_POS_FIELD, pred_pos, site_xpos),
+                             (sc.SITE_MAT_FIELD, pred_mat, site_xmat[:, self._aligned_sites])):
+            want = want.reshape(n, -1)
+            miss = np.any(_bits(got.reshape(n, -1)) != _bits(want), axis=1)
+            sparse[f] = (want[miss], miss.astype(np.int32))
+        ck = sc.checksum([dense] + [sparse[f][0] for f in sc.CHECKSUM_PARTS[1:]]
+                         + [site_xpos, site_xmat], n)
+        return _Packed(np.array(chunk.step, dtype=np.int64), dense, world, sparse, ck,
+                       self._dense_layout, info.nbody)
 
     def _process(self, p: _Packed, checks: list[ChunkCheck]) -> None:
         idx = [rr.TimeColumn(sc.TIMELINE_STEP, sequence=p.step),
@@ -485,16 +504,11 @@ class RerunSink:
 
     def _send_raw(self, p: _Packed, idx: list[rr.TimeColumn]) -> None:
         n = len(p)
-        odd = np.any(_bits(p.world) != _bits(sc.WORLD_KINEMATICS)[None], axis=1)
-        world_vals = p.world[odd]
         first_only = np.zeros(n, dtype=np.int32)
         first_only[0] = 1
-        ck = sc.checksum([p.dense, world_vals, p.sparse["qpos_next"][0],
-                          p.sparse["qvel_next"][0]], n)
-        cols = [_raw_column(sc.CHECKSUM_FIELD, _fsl(ck[None], np.uint64), first_only),
-                _raw_column(sc.DENSE_FIELD, _fsl(p.dense)),
-                _raw_column(sc.WORLD_FIELD, _fsl(world_vals), odd.astype(np.int32))]
-        for f in sc.NEXT_FIELDS:
+        cols = [_raw_column(sc.CHECKSUM_FIELD, _fsl(p.checksum[None], np.uint64), first_only),
+                _raw_column(sc.DENSE_FIELD, _fsl(p.dense))]
+        for f in sc.CHECKSUM_PARTS[1:]:
             vals, lengths = p.sparse[f]
             if vals.shape[1]:
                 cols.append(_raw_column(f, _fsl(vals), lengths))
