@@ -252,3 +252,7 @@ def test_gradescope_package_and_run_autograder(tmp_path):
     (ag / "submission" / "starter.py").write_text((SUBS / "hostile_files.py").read_text())
     res = autograde()
     assert res["score"] == 0 and res["max_score"] == 10
+    # on Gradescope handing in the reference library is refused with a message
+    (ag / "submission" / "starter.py").write_text((SUBS / "lab04_solution.py").read_text())
+    res = autograde()
+    assert res["score"] == 0 and "importing attitude_lab is not allowed" in res["output"]

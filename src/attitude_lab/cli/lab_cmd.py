@@ -61,6 +61,9 @@ def register(subparsers: Any) -> None:
                     help="wall-clock budget per submission (default 300)")
     gr.add_argument("--memory", type=int, default=2048, metavar="MB",
                     help="address-space limit of the student's process, MiB (default 2048)")
+    gr.add_argument("--forbid-import", default="", metavar="PKG[,PKG]",
+                    help="top-level packages submissions may not import, e.g. "
+                    "attitude_lab,scipy (a deterrent: the import fails with a message)")
     gr.add_argument("-q", "--quiet", action="store_true",
                     help="one line per check, no feedback text")
     gr.set_defaults(func=cmd_grade)
@@ -142,8 +145,14 @@ def cmd_grade(args: argparse.Namespace) -> int:
         raise UsageError(f"--record needs a .rrd file name, got {args.record}")
     lab = find_lab(args.lab)
     run = grader.prepare(lab, seed=args.seed)
+    forbidden = tuple(p.strip() for p in args.forbid_import.split(",") if p.strip())
+    bad = [p for p in forbidden if not p.isidentifier()]
+    if bad:
+        raise UsageError(f"--forbid-import takes package names separated by commas, got "
+                         f"{', '.join(map(repr, bad))}")
     limits = Limits(call_timeout=args.timeout, total_timeout=args.total_timeout,
-                    memory_mb=args.memory, import_timeout=max(20.0, args.timeout))
+                    memory_mb=args.memory, import_timeout=max(20.0, args.timeout),
+                    forbidden_imports=forbidden)
     results = []
     for f in files:
         res = grader.grade(run, f, limits)

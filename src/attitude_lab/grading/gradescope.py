@@ -88,7 +88,8 @@ fi
 [ -n "$SUB" ] || fail "No submission found: upload one Python file (your edited starter.py)."
 
 cd "$(mktemp -d)"
-"$AL" grade "$LAB" "$SUB" --results "$RESULTS" --timeout {timeout} --total-timeout {total}
+"$AL" grade "$LAB" "$SUB" --results "$RESULTS" --timeout {timeout} --total-timeout {total} \
+  --forbid-import attitude_lab,scipy
 rc=$?
 if [ "$rc" -ge 2 ] || [ ! -s "$RESULTS" ]; then
   fail "The autograder could not grade this submission (attitude-lab exit status $rc). \

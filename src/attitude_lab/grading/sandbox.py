@@ -59,6 +59,11 @@ class Limits:
         Address-space limit (``RLIMIT_AS``) of the worker, MiB.
     file_mb : int
         Largest file the worker may write (``RLIMIT_FSIZE``), MiB.
+    drop_privileges : bool or None
+        Run student code as ``nobody``; None: when root and Python is world-readable.
+    forbidden_imports : tuple of str
+        Top-level packages the submission may not import (e.g. ``("attitude_lab",
+        "scipy")``): a deterrent against handing in the reference, not a security wall.
     """
 
     call_timeout: float = 10.0
@@ -67,6 +72,7 @@ class Limits:
     memory_mb: int = 2048
     file_mb: int = 8
     drop_privileges: bool | None = None
+    forbidden_imports: tuple[str, ...] = ()
 
     def should_drop(self) -> bool:
         """Run the worker as ``nobody``? ``None`` = when root and Python is readable by all."""
@@ -401,7 +407,8 @@ class Sandbox:
         cpu = int(self.limits.total_timeout) + 5
         cmd = [sys.executable, "-I", str(WORKER_SCRIPT), str(target), str(req_r), str(resp_w),
                str(self.limits.memory_mb), str(self.limits.file_mb), str(cpu),
-               "1" if self.limits.should_drop() else "0"]
+               "1" if self.limits.should_drop() else "0",
+               ",".join(self.limits.forbidden_imports)]
         try:
             self._proc = subprocess.Popen(
                 cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE,

@@ -111,6 +111,27 @@ def _drop_privileges(workdir: str) -> None:
         pass
 
 
+class _ForbiddenImports:
+    """A meta-path finder refusing some top-level packages (a deterrent, not a wall: the
+    student's process could remove it; the instructor guide says so)."""
+
+    def __init__(self, names: tuple[str, ...]) -> None:
+        self.names = names
+
+    def find_spec(self, fullname: str, path=None, target=None):
+        if fullname.split(".")[0] in self.names:
+            raise ImportError(f"importing {fullname} is not allowed in this lab: write the "
+                              "math yourself with NumPy")
+        return None
+
+
+def _forbid_imports(names: tuple[str, ...]) -> None:
+    for n in list(sys.modules):
+        if n.split(".")[0] in names:
+            del sys.modules[n]
+    sys.meta_path.insert(0, _ForbiddenImports(names))
+
+
 def _read_exact(fd: int, n: int) -> bytes:
     buf = bytearray()
     while len(buf) < n:
@@ -202,6 +223,7 @@ def main(argv: list[str]) -> int:
     (submission, req_fd, resp_fd, mem_mb, fsize_mb, cpu_s, drop) = (
         argv[0], int(argv[1]), int(argv[2]), int(argv[3]), int(argv[4]), int(argv[5]),
         argv[6] == "1")
+    forbidden = tuple(m for m in (argv[7] if len(argv) > 7 else "").split(",") if m)
     workdir = os.path.dirname(os.path.abspath(submission))
     _apply_limits(mem_mb, fsize_mb, cpu_s)
     os.chdir(workdir)
@@ -211,6 +233,8 @@ def main(argv: list[str]) -> int:
 
     if drop:
         _drop_privileges(workdir)
+    if forbidden:
+        _forbid_imports(forbidden)
     sys.dont_write_bytecode = True  # -I ignores PYTHONDONTWRITEBYTECODE
     sys.argv = [submission]
     sys.path.insert(0, workdir)
