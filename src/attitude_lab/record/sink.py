@@ -604,7 +604,7 @@ class RerunSink:
                                   rr.TimeColumn(sc.TIMELINE_TIME, duration=time[ends])],
                          columns=_scalars(np.broadcast_to(log_t, (ends.size, log_t.size))),
                          strict=True)
-        if cons:
+        if cons and np.isfinite(errors[:, cons]).any():    # n/a (NaN) for driven bodies
             rec.send_columns(f"{sc.PLOTS}/conservation", indexes=idx,
                              columns=_scalars(errors[:, cons]), strict=True)
 
