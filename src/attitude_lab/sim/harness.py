@@ -670,9 +670,8 @@ class Simulation:
                     if pending is None:
                         pending = self._start_rollout(starts[i], end, state)
                     job, buf, s, n = pending
-                    warnings = job.result()
+                    warnings, bad, ready = job.result()
                     pending = None
-                    bad = self._first_bad(buf, n)
                     if bad is None and warnings.any():
                         # locate the step that warned: replay the chunk step by step
                         # (bit-identical to the rollout)
@@ -680,6 +679,7 @@ class Simulation:
                     if bad is None and i + 1 < len(starts):
                         pending = self._start_rollout(starts[i + 1], end, buf.state[n])
                 else:
+                    ready = None
                     buf, s, n = self._take(starts[i], end, state)
                     done = self._loop(buf, s, n, self.policy)
                     warnings = self._cd.warning.number.copy()
@@ -701,7 +701,7 @@ class Simulation:
                     raise err
                 self.step = s + n
                 state = buf.state[n].copy()
-                yield self._chunk(buf, s, n)
+                yield ready if ready is not None else self._chunk(buf, s, n)
             self._sync(state)
         finally:
             if pending is not None:
@@ -718,7 +718,16 @@ class Simulation:
                        state: np.ndarray) -> tuple[_Job, _Buffers, int, int]:
         buf, s, n = self._take(start, end, state)
         self._controls(buf, s, n)
-        return _Job(self._rollout, buf, n), buf, s, n
+        return _Job(self._rollout_and_unpack, buf, s, n), buf, s, n
+
+    def _rollout_and_unpack(self, buf: _Buffers, start: int,
+                            n: int) -> tuple[np.ndarray, int | None, Chunk | None]:
+        """In the worker thread: simulate, scan for divergence and, if all is well, copy the
+        rows into the chunk's contiguous fields (NumPy copies release the GIL too)."""
+        warnings = self._rollout(buf, n)
+        bad = self._first_bad(buf, n)
+        chunk = self._chunk(buf, start, n) if bad is None and not warnings.any() else None
+        return warnings, bad, chunk
 
     def _sync(self, state: np.ndarray) -> None:
         """Put ``state`` into ``self.data`` (and recompute its derived quantities)."""
