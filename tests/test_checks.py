@@ -243,3 +243,27 @@ def test_mocap_bodies_moved_by_a_keyframe_pass_fk():
     report, _, _ = _checked(str(MODELS / "mocap_target.xml"), 200, keyframe="moved")
     assert report.passed
     assert report.check("fk_body_pos").samples == 200
+
+
+def test_site_poses_transforms_and_errors_agree():
+    from attitude_lab.checks.kinematics import (
+        forward_kinematics,
+        site_errors,
+        site_poses,
+        site_transforms,
+    )
+
+    model, name = load_model("quadrotor")
+    sim = Simulation(model, name=name, random_state=True, seed=4)
+    c = next(iter(sim.run(50)))
+    p, q = forward_kinematics(sim.info, c.qpos)
+    ps, Rs = site_poses(sim.info, p, q)
+    np.testing.assert_allclose(ps, c.site_xpos, atol=1e-12)
+    np.testing.assert_allclose(Rs, c.site_xmat, atol=1e-12)
+    T = site_transforms(sim.info, p, q)
+    np.testing.assert_allclose(T[..., :3, :3], Rs, atol=1e-12)
+    np.testing.assert_allclose(T[..., :3, 3], ps, atol=1e-12)
+    pe, re = site_errors(sim.info, p, q, c.site_xpos, c.site_xmat)
+    np.testing.assert_allclose(pe, np.linalg.norm(ps - c.site_xpos, axis=-1), atol=1e-15)
+    np.testing.assert_allclose(re, np.linalg.norm(Rs - c.site_xmat, axis=(-2, -1)),
+                               atol=1e-15)

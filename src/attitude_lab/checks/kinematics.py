@@ -158,6 +158,50 @@ def site_poses(info: ModelInfo, p_world_body: np.ndarray,
     return p_out, R_out
 
 
+def site_errors(info: ModelInfo, p_world_body: np.ndarray, q_world_body: np.ndarray,
+                site_xpos: np.ndarray, site_xmat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distance of :func:`site_poses` from MuJoCo's site poses, without materialising them.
+
+    The same products as :func:`site_poses`, each compared with MuJoCo's values in place
+    (about twice as fast as building the (n, nsite, 3, 3) array first).
+
+    Parameters
+    ----------
+    info : ModelInfo
+    p_world_body, q_world_body : (n, nbody, 3), (n, nbody, 4) arrays
+        Body poses from :func:`forward_kinematics`.
+    site_xpos, site_xmat : (n, nsite, 3), (n, nsite, 3, 3) arrays
+        MuJoCo's ``site_xpos``/``site_xmat``.
+
+    Returns
+    -------
+    pos_error : (n, nsite) array
+        ``|p_world_site - site_xpos|``, metres.
+    rot_error : (n, nsite) array
+        Frobenius norm of ``R_world_site - site_xmat``.
+    """
+    n = p_world_body.shape[0]
+    ns = info.nsite
+    pos_err = np.empty((n, ns))
+    rot_err = np.empty((n, ns))
+    if ns == 0:
+        return pos_err, rot_err
+    bid = np.asarray(info.site_bodyid, dtype=np.int64)
+    R_body_site = al.matrix_from_quat(info.site_quat)            # (nsite, 3, 3)
+    for b in np.unique(bid):
+        R_world_body = al.matrix_from_quat(q_world_body[:, b]).reshape(n * 3, 3)
+        p_world_body_b = p_world_body[:, b]
+        for s in np.flatnonzero(bid == b):
+            dR = (R_world_body @ R_body_site[s]).reshape(n, 3, 3)
+            dR -= site_xmat[:, s]
+            rot_err[:, s] = np.sqrt(np.einsum("kij,kij->k", dR, dR))
+            dp = (R_world_body @ info.site_pos[s]).reshape(n, 3)
+            dp += p_world_body_b
+            dp -= site_xpos[:, s]
+            pos_err[:, s] = np.sqrt(np.einsum("ki,ki->k", dp, dp))
+    return pos_err, rot_err
+
+
 def site_transforms(info: ModelInfo, p_world_body: np.ndarray,
                     q_world_body: np.ndarray) -> np.ndarray:
     """``T_world_site = T_world_body @ T_body_site`` as (n, nsite, 4, 4) homogeneous

@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 
 import attitude_lab as al
-from attitude_lab.checks.kinematics import forward_kinematics, site_poses
+from attitude_lab.checks.kinematics import forward_kinematics, site_errors
 from attitude_lab.checks.report import ChunkCheck
 from attitude_lab.checks.tolerances import (
     DRIFT_FIRST_ORDER_TOL,
@@ -157,9 +157,8 @@ def check_forward_kinematics(info: ModelInfo, chunk: Chunk, tol: dict | None = N
                 _not_applicable("fk_site_rot", "T_world_body @ T_body_site vs site_xmat",
                                 tolerance("fk_site_rot", tol), n, "the model has no sites")]
         return out
-    p_site, R_site = site_poses(info, p_body, q_body)
-    site_pos_err = _norm3(p_site - chunk.site_xpos)
-    site_rot_err = matrix_error(R_site, chunk.site_xmat)
+    site_pos_err, site_rot_err = site_errors(info, p_body, q_body, chunk.site_xpos,
+                                             chunk.site_xmat)
     sitems = list(info.site_names)
     out += [
         _result("fk_site_pos", "T_world_body @ T_body_site vs MuJoCo site_xpos (every site)",
