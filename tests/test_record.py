@@ -496,6 +496,17 @@ def test_viewer_options_need_a_display(monkeypatch, tmp_path, capsys):
     assert main(["replay", str(path)]) == 2
     assert "--web" in capsys.readouterr().err
     assert main(["run", "--duration", "0.01", "--no-record", "--save", "x.rrd"]) == 2
+    capsys.readouterr()
+    import socket
+
+    with socket.socket() as s:          # a port nobody listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    assert main(["run", "--duration", "0.01", "--connect",
+                 f"rerun+http://127.0.0.1:{port}/proxy"]) == 2
+    assert "no rerun viewer is listening" in capsys.readouterr().err
+    assert main(["run", "--duration", "0.01", "--connect", "http://x"]) == 2
+    assert "rerun+http://HOST:PORT/proxy" in capsys.readouterr().err
 
 
 # ---------------------------------------------------------------------------- interruption

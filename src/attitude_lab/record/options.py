@@ -102,9 +102,19 @@ def _free_port() -> int:
 
 
 def _check_url(url: str) -> str:
-    if not re.match(r"^rerun(\+https?)?://[^/]+/proxy/?$", url):
+    """Validate a ``--connect`` URL and that something listens there (before simulating)."""
+    m = re.match(r"^rerun(\+https?)?://([^/:]+|\[[^\]]+\])(?::(\d+))?/proxy/?$", url)
+    if not m:
         raise UsageError(f"--connect URL must look like rerun+http://HOST:PORT/proxy, got "
                          f"{url!r}")
+    host = m.group(2).strip("[]")
+    port = int(m.group(3) or (443 if m.group(1) == "+https" else 9876))
+    try:
+        with socket.create_connection((host, port), timeout=3.0):
+            pass
+    except OSError as e:
+        raise RecordingError(f"no rerun viewer is listening at {url} ({e.strerror or e}); "
+                             f"start one with `rerun`, or use --spawn or --serve") from None
     return url
 
 
