@@ -26,6 +26,9 @@ keeps the initial state in row 0 of its state buffer, so ``Chunk`` row ``k`` pai
 ``qpos[k]`` (see :mod:`attitude_lab.sim.capture`). ``tests/test_harness.py`` verifies this
 against ``mj_kinematics``.
 
+State: rows hold ``mjSTATE_FULLPHYSICS`` (time, qpos, qvel, act, ...). A keyframe's
+``mocap_pos/mocap_quat`` are not part of it; the harness passes them to every step itself.
+
 Buffers: chunks are views into a small ring of preallocated buffers (``n_buffers``, default
 3), so memory is bounded by the chunk size, not the run length. A yielded chunk stays valid
 until ``n_buffers - 1`` further chunks have been requested; :func:`copy_chunk` it to keep it.
