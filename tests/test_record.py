@@ -582,3 +582,17 @@ def test_schema_model_json_is_exact():
     info2 = sc.model_info_from_json(sc.model_info_to_json(sim.info), sim.info.xml)
     assert np.array_equal(info2.ctrl_range, sim.info.ctrl_range)        # with infinities
     assert info2.body_quat.tobytes() == sim.info.body_quat.tobytes()
+
+
+def test_validate_several_models_to_one_save_keeps_each(tmp_path, capsys):
+    models = [str(ROOT / "tests/models" / f) for f in ("nested_euler_degrees.xml",
+                                                        "extrinsic_radians_ball.xml")]
+    out = tmp_path / "val.rrd"
+    assert main(["validate", *models, "--duration", "0.1", "--save", str(out)]) == 0
+    files = sorted(tmp_path.glob("val*.rrd"))
+    assert [f.name for f in files] == ["val-extrinsic_radians_ball.rrd", "val.rrd"]
+    names = {read_recording(f).info.name for f in files}
+    assert names == {"nested_euler_degrees", "extrinsic_radians_ball"}
+    capsys.readouterr()
+    for f in files:
+        assert main(["inspect", str(f)]) == 0

@@ -95,6 +95,20 @@ def validate_output_path(path: str | os.PathLike, *, create_parent: bool = False
     return p
 
 
+#: Files this process has recorded to: a second run asked to write the same file (``validate``
+#: with several models and one ``--save``) gets ``<stem>-<model>.rrd`` instead of overwriting.
+_USED_PATHS: set[Path] = set()
+
+
+def _sibling(path: Path, model: str) -> Path:
+    stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", model) or "model"
+    cand, k = path.with_name(f"{path.stem}-{stem}{path.suffix}"), 1
+    while cand.resolve() in _USED_PATHS:
+        k += 1
+        cand = path.with_name(f"{path.stem}-{stem}-{k}{path.suffix}")
+    return cand
+
+
 def _free_port() -> int:
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
         s.bind(("127.0.0.1", 0))
@@ -147,7 +161,11 @@ def open_sink(args: argparse.Namespace, info: Any, meta: dict[str, Any]) -> Any 
         raise UsageError("choose one of --spawn, --connect and --serve")
     path: Path | None = None
     if save:
-        path = validate_output_path(save)
+        path = Path(save)
+        if path.resolve() in _USED_PATHS:     # validate A.xml B.xml --save x.rrd
+            path = _sibling(path, info.name)
+        path = validate_output_path(path)
+        _USED_PATHS.add(path.resolve())
     elif not (spawn or connect is not None or serve):
         path = validate_output_path(default_path(info.name), create_parent=True)
 
