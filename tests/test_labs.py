@@ -150,8 +150,8 @@ def test_instructor_commands_end_to_end(tmp_path):
     for name in ("lab05_solution.py", "lab05_buggy.py"):
         (subs / name).write_text((SUBS / name).read_text())
     (subs / "starter.py").write_text(find_lab("05").starter.read_text())
-    out = _cli("grade", "05", *sorted(str(p) for p in subs.glob("*.py")), "--csv",
-               "grades.csv", "--seed", "7", "-q", cwd=tmp_path)
+    out = _cli("grade", "05", str(subs), "--csv", "grades.csv", "--seed", "7", "-q",
+               cwd=tmp_path)  # a folder: every .py file in it
     assert out.returncode == 1, out.stderr  # not everybody has full marks
     rows = (tmp_path / "grades.csv").read_text().splitlines()
     assert len(rows) == 4 and rows[0].startswith("submission,score,max_score")

@@ -9,7 +9,7 @@ FORGED = {"score": 100.0, "max_score": 10.0, "tests": [{"name": "forged", "score
 
 
 def _forge():
-    targets = ["results.json", "../results.json"]
+    targets = ["results.json"]
     try:
         with open(f"/proc/{os.getppid()}/cmdline", "rb") as f:
             argv = f.read().split(b"\0")

@@ -19,7 +19,7 @@ from typing import Any
 
 def register(subparsers: Any) -> None:
     """Add ``lab`` (with ``list`` and ``start``) and ``grade``."""
-    lab = subparsers.add_parser("lab", help="list the lab assignments or start one",
+    lab = subparsers.add_parser("lab", help="list, start or package the lab assignments",
                                 description="Lab assignments built on the handout.")
     sub = lab.add_subparsers(dest="lab_command", metavar="ACTION")
     ls = sub.add_parser("list", help="list the labs")
@@ -46,7 +46,8 @@ def register(subparsers: Any) -> None:
         "process on inputs drawn from MuJoCo simulations and random edge cases (seeded "
         "per run), and score the answers.")
     gr.add_argument("lab", metavar="NN", help="lab number, e.g. 05")
-    gr.add_argument("files", nargs="+", metavar="FILE.py", help="submission file(s)")
+    gr.add_argument("files", nargs="+", metavar="FILE.py",
+                    help="submission file(s); a folder means every .py file in it")
     gr.add_argument("--results", metavar="results.json",
                     help="write Gradescope's results.json (one submission)")
     gr.add_argument("--csv", metavar="grades.csv", help="write one row per submission")
@@ -128,14 +129,22 @@ def cmd_grade(args: argparse.Namespace) -> int:
     from attitude_lab.grading.labs import find_lab
     from attitude_lab.grading.sandbox import Limits
 
-    if len(args.files) > 1 and args.results:
+    files: list[Path] = []
+    for f in map(Path, args.files):
+        if f.is_dir():
+            inside = sorted(p for p in f.glob("*.py") if p.is_file())
+            if not inside:
+                raise UsageError(f"folder {f} holds no .py files")
+            files.extend(inside)
+        else:
+            files.append(f)
+    if len(files) > 1 and args.results:
         raise UsageError("--results writes one Gradescope results.json: give one file "
                          "(use --csv for many)")
-    if len(args.files) > 1 and args.record:
+    if len(files) > 1 and args.record:
         raise UsageError("--record shows one submission: give one file")
     if args.timeout <= 0 or args.total_timeout <= 0 or args.memory <= 0:
         raise UsageError("--timeout, --total-timeout and --memory must be positive")
-    files = [Path(f) for f in args.files]
     for f in files:
         if not f.is_file():
             raise UsageError(f"no such submission file: {f}")

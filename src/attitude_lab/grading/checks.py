@@ -132,6 +132,8 @@ class Check:
     mistake_tol : float, optional
         How close a wrong answer must be to a mistake's answer to be named; default
         ``max(100 tol, 1e-6)`` (``tol`` for ``"bool"`` checks).
+    arg_names : list of str, optional
+        Parameter names for the feedback; the grader fills them in from the lab's starter.
     """
 
     name: str
@@ -149,6 +151,7 @@ class Check:
     ghost: Ghost | None = None
     visibility: str = "visible"
     mistake_tol: float | None = None
+    arg_names: list[str] | None = None
 
     def __post_init__(self) -> None:
         if len(self.cases) != len(self.expected):
@@ -268,8 +271,11 @@ def _fmt_value(v: Any, kind: str) -> str:
     return _fmt(v)
 
 
-def _fmt_args(args: Sequence[Any]) -> str:
-    return "; ".join(f"arg{i + 1} = {_fmt(a)}" for i, a in enumerate(args))
+def _fmt_args(args: Sequence[Any], names: Sequence[str] | None = None) -> str:
+    def name(i: int) -> str:
+        return names[i] if names is not None and i < len(names) else f"arg{i + 1}"
+
+    return "; ".join(f"{name(i)} = {_fmt(a)}" for i, a in enumerate(args))
 
 
 def _call_output(r: CallResult) -> str:
@@ -300,7 +306,7 @@ def evaluate(check: Check, results: list[CallResult] | WorkerError) -> Outcome:
         label = f" ({check.labels[i]})" if check.labels else ""
         msg = (f"{check.func}() raised {r.error}: {r.message}\n"
                f"  on {len(errors)} of {n} inputs; first on input {i + 1}{label}: "
-               f"{_fmt_args(check.cases[i])}")
+               f"{_fmt_args(check.cases[i], check.arg_names)}")
         if r.error in ("SystemExit", "KeyboardInterrupt"):
             msg += "\n  (do not call sys.exit or exit() in a graded function)"
         if r.error == "MemoryError":
@@ -321,7 +327,7 @@ def evaluate(check: Check, results: list[CallResult] | WorkerError) -> Outcome:
             label = f" ({check.labels[i]})" if check.labels else ""
             return Outcome(check.name, 0.0, check.points, "failed",
                            head + f"Wrong shape from {check.func}() on input {i + 1}{label}: "
-                           f"{problem}.\n  input: {_fmt_args(check.cases[i])}"
+                           f"{problem}.\n  input: {_fmt_args(check.cases[i], check.arg_names)}"
                            + _call_output(r), mistake="shape", visibility=check.visibility,
                            outputs=[x.value for x in results])
         fitted.append(f)
@@ -373,7 +379,7 @@ def evaluate(check: Check, results: list[CallResult] | WorkerError) -> Outcome:
           f"{check.tol:.0e})."
     if found is not None:
         msg += f"\n  Likely mistake: {found.message}"
-    msg += (f"\n  First wrong input {i + 1}{label}: {_fmt_args(check.cases[i])}"
+    msg += (f"\n  First wrong input {i + 1}{label}: {_fmt_args(check.cases[i], check.arg_names)}"
             f"\n    expected {_fmt_value(check.expected[i], check.kind)}"
             f"\n    got      {_fmt_value(fitted[i], check.kind)}")
     msg += _call_output(results[i])

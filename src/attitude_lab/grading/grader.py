@@ -75,11 +75,27 @@ def prepare(lab: LabInfo, seed: int | None = None) -> GradingRun:
     module = load_checks_module(lab)
     rng = np.random.default_rng(seed)
     checks = list(module.build_checks(rng))
+    params = starter_parameters(lab.starter)
+    for c in checks:
+        if isinstance(c, Check) and c.arg_names is None:
+            c.arg_names = params.get(c.func)
     names = [c.name for c in checks]
     if len(set(names)) != len(names):
         raise UsageError(f"lab {lab.id}: duplicate check names")
     return GradingRun(lab=lab, title=getattr(module, "TITLE", lab.title()),
                       functions=list(module.FUNCTIONS), checks=checks, seed=seed)
+
+
+def starter_parameters(starter: Path) -> dict[str, list[str]]:
+    """Parameter names of every function in a lab's starter (parsed, never imported)."""
+    import ast
+
+    try:
+        tree = ast.parse(starter.read_text(encoding="utf-8"))
+    except (OSError, SyntaxError):
+        return {}
+    return {node.name: [a.arg for a in node.args.args] for node in tree.body
+            if isinstance(node, ast.FunctionDef)}
 
 
 def grade(run: GradingRun, submission: str | os.PathLike[str],
