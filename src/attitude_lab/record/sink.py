@@ -3,9 +3,15 @@
 :class:`RerunSink` is what :func:`attitude_lab.record.options.open_sink` returns. The pipeline
 calls ``add(chunk, checks)`` for every chunk, then ``finish(report)`` or ``abort(reason)``.
 Every chunk goes out with a handful of ``send_columns`` calls (one per entity), never one
-``log`` call per step; after ``add`` returns nothing of the chunk is kept, so memory stays
-bounded on long runs. The layout of the recording is documented in
+``log`` call per step. ``add`` copies what it needs out of the chunk (the simulation reuses
+its buffers) and hands it to a worker thread that encodes and sends it while the caller goes
+on; at most one chunk is in flight, so memory stays bounded on long runs (peak RSS ~200 MB
+for 50,000 and for 400,000 steps alike). The layout of the recording is documented in
 :mod:`attitude_lab.record.schema`.
+
+Cost: what dominates is rerun encoding and writing the bytes (~0.8 kB per step for the free
+body, ~1.1 kB for the quadrotor, about half of it the bit-exact float64 MuJoCo data);
+``bench/bench_record.py`` measures it against a checked run without recording.
 
 Quaternions: the project's (w, x, y, z) are converted to rerun's (x, y, z, w) here, with
 :func:`attitude_lab.quat_wxyz_to_xyzw`, and nowhere else.
