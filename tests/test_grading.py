@@ -183,3 +183,50 @@ def test_worker_is_restarted_after_a_crash(tmp_path):
         assert e.value.kind == "died" and "exit status 3" in e.value.message
         assert box.call([{"func": "fine", "args": [], "kwargs": {}}])[0].value == 1.0
         assert box.restarts == 1
+
+
+def _world_readable_python() -> str | None:
+    """A Python with NumPy that user 'nobody' can run (``$ATTITUDE_LAB_TEST_PYTHON`` or
+    /usr/bin/python3), or None."""
+    import os
+    import shutil
+    import subprocess
+
+    from attitude_lab.grading.sandbox import _python_world_readable
+
+    for cand in (os.environ.get("ATTITUDE_LAB_TEST_PYTHON"), shutil.which("python3"),
+                 "/usr/bin/python3"):
+        if not cand or not Path(cand).exists():
+            continue
+        ok = subprocess.run([cand, "-c", "import numpy"], capture_output=True).returncode == 0
+        if ok and _python_world_readable(cand):
+            return cand
+    return None
+
+
+@pytest.mark.skipif(not hasattr(__import__("os"), "geteuid")
+                    or __import__("os").geteuid() != 0, reason="needs root")
+def test_worker_drops_to_nobody_when_root(tmp_path):
+    """As on Gradescope: the grader runs as root, student code as 'nobody', which cannot
+    write the grader's files."""
+    python = _world_readable_python()
+    if python is None:
+        pytest.skip("no world-readable Python with NumPy (set ATTITUDE_LAB_TEST_PYTHON)")
+    protected = tmp_path / "results"
+    protected.mkdir(mode=0o755)
+    target = protected / "results.json"
+    sub = tmp_path / "priv.py"
+    sub.write_text("import os\n"
+                   "def uid():\n    return float(os.getuid())\n"
+                   "def forge():\n"
+                   f"    open({str(target)!r}, 'w').write('{{\"score\": 100}}')\n"
+                   "    return 1.0\n")
+    lim = Limits(python=python, call_timeout=10)
+    assert lim.should_drop()
+    with Sandbox(sub, lim) as box:
+        assert box.start().ok
+        uid, forge = box.call([{"func": "uid", "args": [], "kwargs": {}},
+                               {"func": "forge", "args": [], "kwargs": {}}])
+    assert uid.ok and uid.value == 65534.0
+    assert not forge.ok and forge.error == "PermissionError"
+    assert not target.exists()

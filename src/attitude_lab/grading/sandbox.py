@@ -18,6 +18,7 @@ numeric arrays are accepted. See :mod:`attitude_lab.grading.worker` for the wire
 from __future__ import annotations
 
 import contextlib
+import functools
 import io
 import json
 import os
@@ -64,6 +65,8 @@ class Limits:
     forbidden_imports : tuple of str
         Top-level packages the submission may not import (e.g. ``("attitude_lab",
         "scipy")``): a deterrent against handing in the reference, not a security wall.
+    python : str, optional
+        Interpreter for the workers (with NumPy); default ``sys.executable``.
     """
 
     call_timeout: float = 10.0
@@ -73,12 +76,19 @@ class Limits:
     file_mb: int = 8
     drop_privileges: bool | None = None
     forbidden_imports: tuple[str, ...] = ()
+    python: str | None = None
+
+    @property
+    def interpreter(self) -> str:
+        """The Python that runs the workers (needs NumPy); default: the grader's own."""
+        return self.python or sys.executable
 
     def should_drop(self) -> bool:
         """Run the worker as ``nobody``? ``None`` = when root and Python is readable by all."""
         if self.drop_privileges is not None:
             return self.drop_privileges
-        return hasattr(os, "geteuid") and os.geteuid() == 0 and _python_world_readable()
+        return (hasattr(os, "geteuid") and os.geteuid() == 0
+                and _python_world_readable(self.interpreter))
 
 
 def _world_readable(path: str) -> bool:
@@ -93,11 +103,25 @@ def _world_readable(path: str) -> bool:
         return False
 
 
-def _python_world_readable() -> bool:
-    """Could user ``nobody`` run this Python with NumPy (stdlib, site-packages, binary)?"""
-    import sysconfig
+@functools.lru_cache(maxsize=8)
+def _python_world_readable(python: str) -> bool:
+    """Could user ``nobody`` run ``python`` with NumPy (binary, stdlib, NumPy's folder)?"""
+    if python == sys.executable:
+        import sysconfig
 
-    paths = [sys.executable, sysconfig.get_paths()["stdlib"], os.path.dirname(np.__file__)]
+        paths = [sys.executable, sysconfig.get_paths()["stdlib"],
+                 os.path.dirname(np.__file__)]
+    else:
+        try:
+            out = subprocess.run(
+                [python, "-I", "-c", "import sys, sysconfig, os, numpy; print(sys.executable);"
+                 "print(sysconfig.get_paths()['stdlib']); print(os.path.dirname("
+                 "numpy.__file__))"], capture_output=True, text=True, timeout=30)
+        except (OSError, subprocess.TimeoutExpired):
+            return False
+        paths = out.stdout.split("\n")[:3]
+        if out.returncode != 0 or len(paths) < 3:
+            return False
     return all(_world_readable(p) for p in paths)
 
 
@@ -405,7 +429,8 @@ class Sandbox:
                "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
                "MPLBACKEND": "Agg"}
         cpu = int(self.limits.total_timeout) + 5
-        cmd = [sys.executable, "-I", str(WORKER_SCRIPT), str(target), str(req_r), str(resp_w),
+        cmd = [self.limits.interpreter, "-I", str(WORKER_SCRIPT), str(target), str(req_r),
+               str(resp_w),
                str(self.limits.memory_mb), str(self.limits.file_mb), str(cpu),
                "1" if self.limits.should_drop() else "0",
                ",".join(self.limits.forbidden_imports)]
