@@ -541,6 +541,32 @@ def test_interrupted_run_leaves_a_readable_recording(tmp_path, sig, code, capsys
     assert "status interrupted" in out and "agrees with the partial report" in out
 
 
+def test_killed_run_leaves_a_file_that_names_its_model(tmp_path, capsys):
+    """SIGKILL: no footer, no final report; what reached the disk is still re-checkable
+    (or, if the kill cut a record in half, a clear 'truncated' message)."""
+    path = tmp_path / "killed.rrd"
+    proc = subprocess.Popen([sys.executable, "-m", "attitude_lab", "run", "--duration",
+                             "100000", "--save", str(path)], cwd=ROOT,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and (not path.exists()
+                                               or path.stat().st_size < 3_000_000):
+            time.sleep(0.2)
+        proc.kill()
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    status = main(["inspect", str(path)])
+    out, err = capsys.readouterr()
+    assert "Traceback" not in err
+    if status == 2:
+        assert "truncated" in err, err
+    else:
+        assert status == 0 and "status incomplete" in out and "no report stored" in out
+
+
 # ------------------------------------------------------------------------------- snapshot
 def test_snapshot_without_vulkan_names_the_packages(tmp_path, monkeypatch, capsys):
     import attitude_lab.record.viewer as viewer

@@ -232,6 +232,9 @@ class RerunSink:
         self.rec.set_sinks(*sinks, default_blueprint=default_blueprint(info, self))
         self._log_static()
         self._send_properties(status="running")
+        # static data goes through rerun's batcher: write it out now, so that even a run that
+        # is killed (no footer, no final properties) leaves a file that names its model
+        self.rec.flush()
 
     # --- model-derived layout ----------------------------------------------------------------
 
