@@ -207,7 +207,8 @@ def test_wrong_euler_convention_breaks_the_round_trip(monkeypatch):
 
 def test_inertia_rotated_the_wrong_way_breaks_momentum(monkeypatch):
     # L_world computed with R^T instead of R: not conserved
-    monkeypatch.setattr(al, "quat_rotate", al.quat_rotate_inverse)
+    orig = al.matrix_from_quat
+    monkeypatch.setattr(al, "matrix_from_quat", lambda q: np.swapaxes(orig(q), -1, -2))
     report, _, _ = _checked("free_body", 1500, keyframe="spin_intermediate",
                             integrator="rk4")
     _failing(report, "angular_momentum_drift")

@@ -54,9 +54,10 @@ def quat_error(q: np.ndarray, q_ref: np.ndarray) -> np.ndarray:
     """Distance up to sign, ``min(‖q − q_ref‖, ‖q + q_ref‖)`` (Euclidean), (..., 4) -> (...).
 
     For unit quaternions ≈ half the rotation angle between them (radians)."""
-    sign = np.where(np.einsum("...i,...i->...", q, q_ref) < 0, -1.0, 1.0)
-    d = q - sign[..., None] * q_ref
-    return np.sqrt(np.einsum("...i,...i->...", d, d))
+    d_minus = q - q_ref
+    d_plus = np.add(q, q_ref)
+    return np.sqrt(np.minimum(np.einsum("...i,...i->...", d_minus, d_minus),
+                              np.einsum("...i,...i->...", d_plus, d_plus)))
 
 
 def matrix_error(R: np.ndarray, R_ref: np.ndarray) -> np.ndarray:
@@ -272,7 +273,8 @@ def momentum_and_energy(info: ModelInfo, qpos: np.ndarray,
     """World-frame angular momentum about the centre of mass and rotational kinetic energy.
 
     For the single free body (body 1): ``I_body = R_body_inertial diag(I) R_body_inertialᵀ``,
-    ``L_world = R_world_body I_body ω_body``, ``E = ½ ω_bodyᵀ I_body ω_body``.
+    ``L_world = R_world_body I_body ω_body`` (``R_world_body = matrix_from_quat(qpos[3:7])``,
+    ``R_body_inertial = matrix_from_quat(body_iquat)``), ``E = ½ ω_bodyᵀ I_body ω_body``.
 
     Parameters
     ----------
@@ -288,7 +290,8 @@ def momentum_and_energy(info: ModelInfo, qpos: np.ndarray,
     I_body = R_body_inertial @ np.diag(info.body_inertia[1]) @ R_body_inertial.T
     omega_body = qvel[:, 3:6]
     L_body = omega_body @ I_body.T
-    L_world = al.quat_rotate(qpos[:, 3:7], L_body)
+    R_world_body = al.matrix_from_quat(al.quat_normalize(qpos[:, 3:7]))
+    L_world = np.einsum("nij,nj->ni", R_world_body, L_body)
     E = 0.5 * np.einsum("ni,ni->n", omega_body, L_body)
     return L_world, E
 
@@ -319,7 +322,7 @@ def check_momentum_energy(info: ModelInfo, chunk: Chunk, tol: dict | None = None
     if nL == 0.0 or scale_E == 0.0:
         return [_not_applicable(nm, d, tolerance(nm, tol), n, "the body starts at rest")
                 for nm, d in zip(names, descs, strict=True)]
-    drift_L = np.linalg.norm(L - L0, axis=-1) / nL
+    drift_L = _norm3(L - L0) / nL
     drift_E = np.abs(E - E0) / scale_E
     body = [info.body_names[1]]
     if info.integrator == "rk4":
