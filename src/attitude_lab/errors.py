@@ -25,7 +25,7 @@ class UsageError(AttitudeLabError):
     """A bad command-line value: unknown keyframe/integrator, non-positive duration, ..."""
 
 
-class SimulationDiverged(AttitudeLabError):
+class SimulationDiverged(AttitudeLabError):  # noqa: N818 (an event, not an "Error")
     """The simulation produced NaN/Inf or a MuJoCo warning. Data captured before is kept."""
 
     exit_code = 1
