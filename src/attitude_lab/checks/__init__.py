@@ -6,12 +6,7 @@ of one chunk) which :class:`ReportBuilder` folds into a :class:`Report`.
 """
 
 from attitude_lab.checks.report import CheckResult, ChunkCheck, Report, ReportBuilder
+from attitude_lab.checks.suite import run_all
 
 __all__ = ["CheckResult", "ChunkCheck", "Report", "ReportBuilder", "run_all"]
 
-
-def run_all(info, chunk, *, tolerances=None, context=None):
-    """Run every per-step check on one chunk: see :func:`attitude_lab.checks.suite.run_all`."""
-    from attitude_lab.checks.suite import run_all as _run_all
-
-    return _run_all(info, chunk, tolerances=tolerances, context=context)
