@@ -137,7 +137,8 @@ def grade(run: GradingRun, submission: str | os.PathLike[str],
                     results = f
                 outcomes.append(evaluate(c, results))
         box.close()
-        stdout, stderr = box.stream_stdout, box.stream_stderr
+        stdout = info.stdout + box.stream_stdout
+        stderr = info.stderr + box.stream_stderr
         restarts = box.restarts
     return SubmissionResult(path=path, lab=run.lab.id, seed=run.seed, outcomes=outcomes,
                             import_problem=import_problem, stdout=stdout, stderr=stderr,
