@@ -71,6 +71,7 @@ def register(subparsers: Any) -> None:
 
 
 def cmd_list(args: argparse.Namespace) -> int:
+    """``lab list``: one line per lab (number, title, folder)."""
     from attitude_lab.grading.labs import list_labs
 
     labs = list_labs()
@@ -82,6 +83,7 @@ def cmd_list(args: argparse.Namespace) -> int:
 
 
 def cmd_start(args: argparse.Namespace) -> int:
+    """``lab start NN [DIR]``: copy starter.py and README.md, never overwriting a file."""
     from attitude_lab.errors import UsageError
     from attitude_lab.grading.labs import find_lab
 
@@ -109,6 +111,7 @@ def cmd_start(args: argparse.Namespace) -> int:
 
 
 def cmd_package(args: argparse.Namespace) -> int:
+    """``lab package NN DIR``: write a Gradescope autograder folder."""
     from attitude_lab.errors import UsageError
     from attitude_lab.grading.gradescope import package
     from attitude_lab.grading.labs import find_lab
@@ -124,6 +127,7 @@ def cmd_package(args: argparse.Namespace) -> int:
 
 
 def cmd_grade(args: argparse.Namespace) -> int:
+    """``grade NN FILE.py [...]``: grade, print, and write results/CSV/recording."""
     from attitude_lab.errors import UsageError
     from attitude_lab.grading import grader
     from attitude_lab.grading.labs import find_lab
@@ -183,6 +187,7 @@ def cmd_grade(args: argparse.Namespace) -> int:
 
 
 def _record(path: str, run: Any, res: Any) -> str:
+    """Write the ghost recording of the lab's first check that has a ghost."""
     from attitude_lab.errors import UsageError
     from attitude_lab.record.ghost import write_ghost
 
