@@ -167,6 +167,7 @@ def test_sparse_rows_are_stored_where_the_redundancy_breaks(tmp_path):
     assert 0 in sc.aligned_sites(sim.info)          # site 0 ("imu") has the body's axes
     chunks[1].site_xpos[30, 2, 1] += 1e-12          # site poses MuJoCo would not produce
     chunks[2].site_xmat[40, 0, 0, 1] = 0.5
+    chunks[2].xmat[41, 1, 2, 0] += 1e-15            # a body matrix not from its quaternion
     path = tmp_path / "sparse.rrd"
     sink = RerunSink(sim.info, {}, save=path)
     for c in chunks:
@@ -175,19 +176,22 @@ def test_sparse_rows_are_stored_where_the_redundancy_breaks(tmp_path):
     _assert_same_chunks(chunks, list(read_recording(path).chunks))
 
 
-def test_rebuilt_site_poses_are_verified(tmp_path, monkeypatch):
-    """If the reader's rebuild of the site poses were off by a bit, reading fails."""
-    path, _, _, _ = _record(tmp_path, "free_body", "spin_intermediate", steps=300)
-    right = sc.predict_sites
+def test_rebuilt_kinematics_are_verified(tmp_path, monkeypatch):
+    """xmat and the site poses are rebuilt from xpos/xquat when read; a rebuild off by one
+    bit anywhere is caught by the checksum of the captured arrays."""
+    path, _, keep, sim = _record(tmp_path, "free_body", "spin_intermediate", steps=300)
+    right = sc.predict_kinematics
+    xmat, _, _ = right(sim.info, keep.chunks[0].xpos, keep.chunks[0].xquat)
+    assert np.array_equal(_bits(xmat), _bits(keep.chunks[0].xmat))   # MuJoCo's bits
+    for k in range(3):
+        def off_by_one_ulp(info, xpos, xquat, k=k):
+            out = list(right(info, xpos, xquat))
+            out[k][5, 1, 0] = np.nextafter(out[k][5, 1, 0], np.inf)
+            return tuple(out)
 
-    def off_by_one_ulp(info, xpos, xmat):
-        pos, mat = right(info, xpos, xmat)
-        pos[5, 1, 0] = np.nextafter(pos[5, 1, 0], np.inf)
-        return pos, mat
-
-    monkeypatch.setattr(sc, "predict_sites", off_by_one_ulp)
-    with pytest.raises(RecordingError, match="cannot be rebuilt bit-exactly"):
-        list(read_recording(path).chunks)
+        monkeypatch.setattr(sc, "predict_kinematics", off_by_one_ulp)
+        with pytest.raises(RecordingError, match="cannot be rebuilt bit-exactly"):
+            list(read_recording(path).chunks)
 
 
 # ------------------------------------------------------------------------------- inspect

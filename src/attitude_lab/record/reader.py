@@ -282,7 +282,7 @@ class RawChunks:
         chunk = self._to_chunk(merged, n)
         rebuilt = sc.checksum([getattr(chunk, f) for f in sc.CHECKSUM_REBUILT], n)
         if not np.array_equal(rebuilt[:-1], want[k:-1]):
-            raise RecordingError(f"{self.path}: the site poses of {where} cannot be rebuilt "
+            raise RecordingError(f"{self.path}: xmat/site poses of {where} cannot be rebuilt "
                                  f"bit-exactly here (NumPy differs from the writer's?)")
         return chunk
 
@@ -316,7 +316,7 @@ class RawChunks:
         if w_rows.any():
             world[w_rows] = w_vals
         body = {}
-        for f, w, off in (("xpos", 3, 0), ("xquat", 4, 3), ("xmat", 9, 7)):
+        for f, w, off in (("xpos", 3, 0), ("xquat", 4, 3)):
             full = np.empty((n, nb, w))
             full[:, 0] = world[:, off:off + w]
             full[:, 1:] = cols[f].reshape(n, nb - 1, w)
@@ -333,27 +333,24 @@ class RawChunks:
             elif base.shape[1] and n:
                 raise RecordingError(f"{self.path}: corrupt recording: no {f} of the last row")
             nexts[f] = out
-        # site poses: rebuilt from the body poses, then the stored exceptions
-        site_xpos, aligned_xmat = sc.predict_sites(info, body["xpos"],
-                                                   body["xmat"].reshape(n, nb, 3, 3))
-        vals, rows = sparse(sc.SITE_POS_FIELD)
-        if rows.any():
-            site_xpos[rows] = vals.reshape(-1, ns, 3)
-        aligned = sc.aligned_sites(info)
-        site_xmat = np.empty((n, ns, 3, 3))
-        vals, rows = sparse(sc.SITE_MAT_FIELD)
-        if rows.any():
-            aligned_xmat[rows] = vals.reshape(-1, aligned.size, 3, 3)
-        site_xmat[:, aligned] = aligned_xmat
-        free = np.setdiff1d(np.arange(ns), aligned)
-        site_xmat[:, free] = cols["site_xmat_free"].reshape(n, free.size, 3, 3)
+        # xmat and site poses: rebuilt from xpos/xquat exactly as the writer did, then the
+        # stored exceptions
+        xmat, site_xpos, site_xmat = sc.predict_kinematics(info, body["xpos"], body["xquat"])
+        xmat[:, 0] = world[:, 7:16].reshape(n, 3, 3)
+        for f, target, shape in ((sc.XMAT_FIELD, xmat[:, 1:], (nb - 1, 3, 3)),
+                                 (sc.SITE_POS_FIELD, site_xpos, (ns, 3)),
+                                 (sc.SITE_MAT_FIELD, site_xmat, (ns, 3, 3))):
+            vals, rows = sparse(f)
+            if rows.any():
+                target[rows] = vals.reshape(-1, *shape)
+        body["xmat"] = xmat
         return Chunk(
             step=np.ascontiguousarray(m["step"], dtype=np.int64),
             time=np.ascontiguousarray(cols["time"][:, 0], dtype=np.float64),
             qpos=qpos, qvel=qvel,
             ctrl=arr(cols["ctrl"], info.nu),
             sensordata=arr(cols["sensordata"], cols["sensordata"].shape[1]),
-            xpos=body["xpos"], xquat=body["xquat"], xmat=body["xmat"].reshape(n, nb, 3, 3),
+            xpos=body["xpos"], xquat=body["xquat"], xmat=body["xmat"],
             site_xpos=site_xpos, site_xmat=site_xmat,
             qpos_next=nexts["qpos_next"], qvel_next=nexts["qvel_next"],
         )

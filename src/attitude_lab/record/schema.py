@@ -37,9 +37,9 @@ where the value is implied), losslessly:
   ``k+1``'s ``qpos``/``qvel`` (always on a chunk's last row);
 - the world body (index 0) is stored only where its ``xpos/xquat/xmat`` differ bitwise from
   (0, 0, 0), (1, 0, 0, 0) and the identity;
-- site poses are rebuilt from the body poses (:func:`predict_sites`: ``site_xpos`` always,
-  ``site_xmat`` of sites aligned with their body) and stored only on rows where that
-  differs bitwise from MuJoCo's.
+- ``xmat``, ``site_xpos`` and ``site_xmat`` are rebuilt from ``xpos``/``xquat`` with
+  MuJoCo's own operation order (:func:`predict_kinematics`) and stored only on rows where
+  that differs bitwise from what MuJoCo produced.
 
 The first row of every written chunk carries ``MujocoState:checksum``: per stored array, the
 wrapping sum and the XOR of its float64 bit patterns, and the chunk's row count, so that a
@@ -84,22 +84,27 @@ def raw_component(field: str) -> str:
 
 
 #: Chunk fields packed, in this order, into one (n, W) float64 matrix ``MujocoState:dense``
-#: (for xpos/xquat/xmat: bodies 1..nbody-1, the world body is stored sparsely;
-#: ``site_xmat_free``: only the sites whose orientation differs from their body's, see
-#: :func:`predict_sites`).
-DENSE_FIELDS = ("time", "qpos", "qvel", "ctrl", "sensordata", "xpos", "xquat", "xmat",
-                "site_xmat_free")
+#: (xpos/xquat: bodies 1..nbody-1; the world body is stored sparsely). ``xmat`` and the site
+#: poses are rebuilt from these (:func:`predict_kinematics`) and stored only where the
+#: rebuild misses a bit.
+DENSE_FIELDS = ("time", "qpos", "qvel", "ctrl", "sensordata", "xpos", "xquat")
 DENSE_FIELD = "dense"
 #: Chunk fields stored sparsely (see module docstring).
 NEXT_FIELDS = ("qpos_next", "qvel_next")
 WORLD_FIELD = "world_kinematics"     # sparse (16,) = xpos(3), xquat(4), xmat(9) of body 0
-SITE_POS_FIELD = "site_xpos_exceptions"    # sparse (3 * nsite,) rows that predict_sites misses
-SITE_MAT_FIELD = "site_xmat_exceptions"    # sparse (9 * n_aligned,) rows it misses
+XMAT_FIELD = "xmat_exceptions"       # sparse (9 * (nbody - 1),) rows the rebuild misses
+SITE_POS_FIELD = "site_xpos_exceptions"    # sparse (3 * nsite,)
+SITE_MAT_FIELD = "site_xmat_exceptions"    # sparse (9 * nsite,)
 CHECKSUM_FIELD = "checksum"          # uint64 on a chunk's first row, see checksum()
-#: Arrays covered by the checksum, in order: as stored, then the full site arrays as
-#: captured (which the reader rebuilds and verifies).
-CHECKSUM_PARTS = (DENSE_FIELD, WORLD_FIELD, *NEXT_FIELDS, SITE_POS_FIELD, SITE_MAT_FIELD)
-CHECKSUM_REBUILT = ("site_xpos", "site_xmat")
+#: Arrays covered by the checksum, in order: as stored, then the rebuilt arrays as captured
+#: (the reader rebuilds them and verifies).
+CHECKSUM_PARTS = (DENSE_FIELD, WORLD_FIELD, *NEXT_FIELDS, XMAT_FIELD, SITE_POS_FIELD,
+                  SITE_MAT_FIELD)
+CHECKSUM_REBUILT = ("xmat", "site_xpos", "site_xmat")
+
+#: The world body's xpos (3), xquat (4), xmat (9) as MuJoCo sets them.
+WORLD_KINEMATICS = np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0,
+                             1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0])
 
 
 def aligned_sites(info: Any) -> np.ndarray:
@@ -109,26 +114,67 @@ def aligned_sites(info: Any) -> np.ndarray:
     return np.flatnonzero(np.all(q == np.array([1.0, 0.0, 0.0, 0.0]), axis=1))
 
 
-def predict_sites(info: Any, xpos: np.ndarray, xmat: np.ndarray
-                  ) -> tuple[np.ndarray, np.ndarray]:
-    """MuJoCo's site poses from its body poses, with MuJoCo's own operation order.
+def mujoco_quat2mat(q: np.ndarray) -> np.ndarray:
+    """``mju_quat2Mat`` with MuJoCo 4's operation order (its bits, not just its value).
 
-    ``site_xpos = xpos[b] + xmat[b] @ site_pos`` evaluated as ``mju_mulMatVec3`` then
-    ``mju_addTo3`` do (row by row, left to right), and ``site_xmat = xmat[b]`` for the
-    aligned sites. This reproduces MuJoCo's bits in practice; rows where it does not are
-    stored as exceptions, and the reader verifies the rebuilt arrays against the checksum
-    of the captured ones, so the round trip stays exact either way.
+    Parameters
+    ----------
+    q : (..., 4) array, (w, x, y, z)
+
+    Returns
+    -------
+    (..., 3, 3) array
+    """
+    w, x, y, z = (q[..., i] for i in range(4))
+    q00, q01, q02, q03 = w * w, w * x, w * y, w * z
+    q11, q12, q13 = x * x, x * y, x * z
+    q22, q23, q33 = y * y, y * z, z * z
+    R = np.empty((*q.shape[:-1], 9))
+    R[..., 0] = (q00 - q22) + (q11 - q33)
+    R[..., 4] = (q00 + q22) - (q11 + q33)
+    R[..., 8] = (q00 - q22) + (q33 - q11)
+    R[..., 1] = 2 * (q12 - q03)
+    R[..., 2] = 2 * (q13 + q02)
+    R[..., 3] = 2 * (q12 + q03)
+    R[..., 5] = 2 * (q23 - q01)
+    R[..., 6] = 2 * (q13 - q02)
+    R[..., 7] = 2 * (q23 + q01)
+    R[np.all(q == np.array([1.0, 0.0, 0.0, 0.0]), axis=-1)] = np.eye(3).reshape(9)
+    return R.reshape(*q.shape[:-1], 3, 3)
+
+
+def mujoco_mulquat(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``mju_mulQuat(a, b)`` = a ⊗ b with MuJoCo 4's operation order. (..., 4) (w, x, y, z)."""
+    a0, a1, a2, a3 = (a[..., i] for i in range(4))
+    b0, b1, b2, b3 = (b[..., i] for i in range(4))
+    return np.stack([(a0 * b0 - a1 * b1) + (-a2 * b2 - a3 * b3),
+                     (a0 * b1 + a1 * b0) + (a2 * b3 - a3 * b2),
+                     (a0 * b2 - a1 * b3) + (a2 * b0 + a3 * b1),
+                     (a0 * b3 + a1 * b2) + (-a2 * b1 + a3 * b0)], axis=-1)
+
+
+def predict_kinematics(info: Any, xpos: np.ndarray, xquat: np.ndarray
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """MuJoCo's ``xmat``, ``site_xpos``, ``site_xmat`` from ``xpos``/``xquat``, bit for bit.
+
+    Evaluated with the operation order of MuJoCo 4's ``mju_quat2Mat``, ``mju_mulQuat``,
+    ``mju_mulMatVec3`` + ``mju_addTo3`` (aligned sites copy the body's ``xmat``). Measured
+    here: every bit reproduced for the bundled and test models except ~4e-5 of rotated-site
+    rows; rows that differ are stored as exceptions, and the reader checks the rebuilt arrays
+    against the checksum of the captured ones, so the round trip is exact either way.
 
     Parameters
     ----------
     xpos : (n, nbody, 3) array
-    xmat : (n, nbody, 3, 3) array
+    xquat : (n, nbody, 4) array
 
     Returns
     -------
+    xmat : (n, nbody, 3, 3) array
     site_xpos : (n, nsite, 3) array
-    site_xmat_aligned : (n, n_aligned, 3, 3) array
+    site_xmat : (n, nsite, 3, 3) array
     """
+    xmat = mujoco_quat2mat(xquat)
     sb = np.asarray(info.site_bodyid, dtype=np.int64)
     p = np.asarray(info.site_pos, dtype=np.float64).reshape(-1, 3)
     M = xmat[:, sb]
@@ -136,21 +182,19 @@ def predict_sites(info: Any, xpos: np.ndarray, xmat: np.ndarray
     for i in range(3):
         pos[..., i] = M[..., i, 0] * p[:, 0] + M[..., i, 1] * p[:, 1] + M[..., i, 2] * p[:, 2]
     pos += xpos[:, sb]
-    return pos, xmat[:, sb[aligned_sites(info)]]
+    qs = np.asarray(info.site_quat, dtype=np.float64).reshape(-1, 4)
+    site_xmat = mujoco_quat2mat(mujoco_mulquat(xquat[:, sb], qs[None]))
+    al = aligned_sites(info)
+    site_xmat[:, al] = M[:, al]
+    return xmat, pos, site_xmat
 
 
 def dense_layout(info: Any) -> list[tuple[str, int]]:
     """``[(field, width), ...]`` of the ``MujocoState:dense`` matrix for a model."""
     nsd = int(np.sum(info.sensor_dim)) if len(info.sensor_dim) else 0
     nb1 = info.nbody - 1
-    n_free = info.nsite - aligned_sites(info).size
     return [("time", 1), ("qpos", info.nq), ("qvel", info.nv), ("ctrl", info.nu),
-            ("sensordata", nsd), ("xpos", 3 * nb1), ("xquat", 4 * nb1), ("xmat", 9 * nb1),
-            ("site_xmat_free", 9 * n_free)]
-
-
-WORLD_KINEMATICS = np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0,
-                             1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0])
+            ("sensordata", nsd), ("xpos", 3 * nb1), ("xquat", 4 * nb1)]
 
 
 def checksum(arrays: list[np.ndarray], n_rows: int) -> np.ndarray:

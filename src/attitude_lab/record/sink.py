@@ -140,10 +140,11 @@ class _Packed:
     """A chunk's data copied into the recorder's own arrays (views by field name)."""
 
     def __init__(self, step: np.ndarray, dense: np.ndarray, world: np.ndarray,
-                 sparse: dict[str, tuple[np.ndarray, np.ndarray]], checksum: np.ndarray,
-                 layout: list[tuple[str, int]], nbody: int) -> None:
+                 xmat: np.ndarray, sparse: dict[str, tuple[np.ndarray, np.ndarray]],
+                 checksum: np.ndarray, layout: list[tuple[str, int]], nbody: int) -> None:
         self.step, self.dense, self.world, self.sparse = step, dense, world, sparse
         self.checksum = checksum
+        self.xmat = xmat                       # (n, nbody, 3, 3), a copy
         n = step.shape[0]
         cols: dict[str, np.ndarray] = {}
         c = 0
@@ -169,10 +170,6 @@ class _Packed:
     @property
     def xquat(self) -> np.ndarray:
         return self._bodies("xquat", 4, 3)
-
-    @property
-    def xmat(self) -> np.ndarray:
-        return self._bodies("xmat", 9, 7).reshape(self._n, self._nbody, 3, 3)
 
     def __len__(self) -> int:
         return self._n
@@ -269,8 +266,6 @@ class RerunSink:
         self.path_stride = max(1, round(PATH_INTERVAL_S / float(info.timestep)))
         self.body_label = [escape(n) for n in info.body_names]
         self._dense_layout = sc.dense_layout(info)
-        self._aligned_sites = sc.aligned_sites(info)
-        self._free_sites = np.setdiff1d(np.arange(info.nsite), self._aligned_sites)
         self._dense_width = sum(w for _, w in self._dense_layout)
 
     def _axis_length(self, body: int) -> float:
@@ -454,6 +449,9 @@ class RerunSink:
         """Copy what the recording needs out of the (reused) chunk buffers."""
         info = self.info
         n = len(chunk)
+        xpos = np.asarray(chunk.xpos, dtype=np.float64)
+        xquat = np.asarray(chunk.xquat, dtype=np.float64)
+        xmat = np.asarray(chunk.xmat, dtype=np.float64).reshape(n, info.nbody, 3, 3)
         site_xpos = np.asarray(chunk.site_xpos, dtype=np.float64).reshape(n, info.nsite, 3)
         site_xmat = np.asarray(chunk.site_xmat, dtype=np.float64).reshape(n, info.nsite, 3, 3)
         dense = np.empty((n, self._dense_width))
@@ -461,19 +459,13 @@ class RerunSink:
         for f, w in self._dense_layout:
             if w == 0:
                 continue
-            if f == "site_xmat_free":
-                a = site_xmat[:, self._free_sites]
-            else:
-                a = np.asarray(getattr(chunk, f), dtype=np.float64)
-                if f in ("xpos", "xquat", "xmat"):
-                    a = a[:, 1:]
+            a = np.asarray(getattr(chunk, f), dtype=np.float64)
+            if f in ("xpos", "xquat"):
+                a = a[:, 1:]
             dense[:, col:col + w] = a.reshape(n, w)
             col += w
-        xpos = np.asarray(chunk.xpos, dtype=np.float64)
-        xmat = np.asarray(chunk.xmat, dtype=np.float64)
         # the world body: stored only where it is not the identity pose (in MuJoCo: never)
-        world = np.concatenate([xpos[:, 0], np.asarray(chunk.xquat, dtype=np.float64)[:, 0],
-                                xmat[:, 0].reshape(n, 9)], axis=1)
+        world = np.concatenate([xpos[:, 0], xquat[:, 0], xmat[:, 0].reshape(n, 9)], axis=1)
         odd = np.any(_bits(world) != _bits(sc.WORLD_KINEMATICS)[None], axis=1)
         sparse = {sc.WORLD_FIELD: (world[odd], odd.astype(np.int32))}
         # next state: stored only where it is not the next row's state (always the last row)
@@ -484,16 +476,18 @@ class RerunSink:
             if nxt.shape[1]:
                 need[:-1] = np.any(_bits(nxt[:-1]) != _bits(base[1:]), axis=1)
             sparse[f] = (nxt[need], need.astype(np.int32))
-        # site poses: stored only where rebuilding them from the body poses misses a bit
-        pred_pos, pred_mat = sc.predict_sites(info, xpos, xmat)
-        for f, got, want in ((sc.SITE_POS_FIELD, pred_pos, site_xpos),
-                             (sc.SITE_MAT_FIELD, pred_mat, site_xmat[:, self._aligned_sites])):
+        # xmat and site poses: stored only where rebuilding them from xpos/xquat (as the
+        # reader will, from the same stored values) misses a bit
+        p_xmat, p_spos, p_smat = sc.predict_kinematics(info, xpos, xquat)
+        for f, got, want in ((sc.XMAT_FIELD, p_xmat[:, 1:], xmat[:, 1:]),
+                             (sc.SITE_POS_FIELD, p_spos, site_xpos),
+                             (sc.SITE_MAT_FIELD, p_smat, site_xmat)):
             want = want.reshape(n, -1)
             miss = np.any(_bits(got.reshape(n, -1)) != _bits(want), axis=1)
             sparse[f] = (want[miss], miss.astype(np.int32))
         ck = sc.checksum([dense] + [sparse[f][0] for f in sc.CHECKSUM_PARTS[1:]]
-                         + [site_xpos, site_xmat], n)
-        return _Packed(np.array(chunk.step, dtype=np.int64), dense, world, sparse, ck,
+                         + [xmat, site_xpos, site_xmat], n)
+        return _Packed(np.array(chunk.step, dtype=np.int64), dense, world, xmat, sparse, ck,
                        self._dense_layout, info.nbody)
 
     def _process(self, p: _Packed, checks: list[ChunkCheck]) -> None:
