@@ -141,10 +141,11 @@ class _Packed:
 
     def __init__(self, step: np.ndarray, dense: np.ndarray, world: np.ndarray,
                  xmat: np.ndarray, sparse: dict[str, tuple[np.ndarray, np.ndarray]],
-                 checksum: np.ndarray, layout: list[tuple[str, int]], nbody: int) -> None:
+                 layout: list[tuple[str, int]], nbody: int) -> None:
         self.step, self.dense, self.world, self.sparse = step, dense, world, sparse
-        self.checksum = checksum
         self.xmat = xmat                       # (n, nbody, 3, 3), a copy
+        self.site_xpos = self.site_xmat = np.zeros(0)   # copies, set by the packer
+        self.checksum = np.zeros(0, dtype=np.uint64)    # set on the worker
         n = step.shape[0]
         cols: dict[str, np.ndarray] = {}
         c = 0
@@ -451,9 +452,9 @@ class RerunSink:
         n = len(chunk)
         xpos = np.asarray(chunk.xpos, dtype=np.float64)
         xquat = np.asarray(chunk.xquat, dtype=np.float64)
-        xmat = np.asarray(chunk.xmat, dtype=np.float64).reshape(n, info.nbody, 3, 3)
-        site_xpos = np.asarray(chunk.site_xpos, dtype=np.float64).reshape(n, info.nsite, 3)
-        site_xmat = np.asarray(chunk.site_xmat, dtype=np.float64).reshape(n, info.nsite, 3, 3)
+        xmat = np.array(chunk.xmat, dtype=np.float64).reshape(n, info.nbody, 3, 3)
+        site_xpos = np.array(chunk.site_xpos, dtype=np.float64).reshape(n, info.nsite, 3)
+        site_xmat = np.array(chunk.site_xmat, dtype=np.float64).reshape(n, info.nsite, 3, 3)
         dense = np.empty((n, self._dense_width))
         col = 0
         for f, w in self._dense_layout:
@@ -476,25 +477,32 @@ class RerunSink:
             if nxt.shape[1]:
                 need[:-1] = np.any(_bits(nxt[:-1]) != _bits(base[1:]), axis=1)
             sparse[f] = (nxt[need], need.astype(np.int32))
-        # xmat and site poses: stored only where rebuilding them from xpos/xquat (as the
-        # reader will, from the same stored values) misses a bit
-        p_xmat, p_spos, p_smat = sc.predict_kinematics(info, xpos, xquat)
-        for f, got, want in ((sc.XMAT_FIELD, p_xmat[:, 1:], xmat[:, 1:]),
-                             (sc.SITE_POS_FIELD, p_spos, site_xpos),
-                             (sc.SITE_MAT_FIELD, p_smat, site_xmat)):
+        p = _Packed(np.array(chunk.step, dtype=np.int64), dense, world, xmat, sparse,
+                    self._dense_layout, info.nbody)
+        p.site_xpos, p.site_xmat = site_xpos, site_xmat
+        return p
+
+    def _rebuilt_exceptions(self, p: _Packed) -> None:
+        """(worker thread) xmat and site poses: stored only where rebuilding them from
+        xpos/xquat (as the reader will, from the same stored values) misses a bit; then the
+        chunk's checksum."""
+        n = len(p)
+        p_xmat, p_spos, p_smat = sc.predict_kinematics(self.info, p.xpos, p.xquat)
+        for f, got, want in ((sc.XMAT_FIELD, p_xmat[:, 1:], p.xmat[:, 1:]),
+                             (sc.SITE_POS_FIELD, p_spos, p.site_xpos),
+                             (sc.SITE_MAT_FIELD, p_smat, p.site_xmat)):
             want = want.reshape(n, -1)
             miss = np.any(_bits(got.reshape(n, -1)) != _bits(want), axis=1)
-            sparse[f] = (want[miss], miss.astype(np.int32))
-        ck = sc.checksum([dense] + [sparse[f][0] for f in sc.CHECKSUM_PARTS[1:]]
-                         + [xmat, site_xpos, site_xmat], n)
-        return _Packed(np.array(chunk.step, dtype=np.int64), dense, world, xmat, sparse, ck,
-                       self._dense_layout, info.nbody)
+            p.sparse[f] = (want[miss], miss.astype(np.int32))
+        p.checksum = sc.checksum([p.dense] + [p.sparse[f][0] for f in sc.CHECKSUM_PARTS[1:]]
+                                 + [p.xmat, p.site_xpos, p.site_xmat], n)
 
     def _process(self, p: _Packed, checks: list[ChunkCheck]) -> None:
         idx = [rr.TimeColumn(sc.TIMELINE_STEP, sequence=p.step),
                rr.TimeColumn(sc.TIMELINE_TIME, duration=p.time)]
         # the float64 data first, and the partial report right after it, so that a run
         # interrupted meanwhile leaves a recording whose data and report agree
+        self._rebuilt_exceptions(p)
         self._send_raw(p, idx)
         self._builder.add(p.step, p.time, checks)
         self._steps += len(p)
