@@ -6,7 +6,11 @@ temporary .rrd (including the final flush and footer), alternating the two and k
 best of ``--repeat`` runs of each. Prints the ratio (target: recording adds at most 25%,
 i.e. ratio <= 1.25) and the file size per 1,000 steps.
 
-Usage: ``python bench/bench_record.py [--steps N] [--repeat R]``
+Usage: ``python bench/bench_record.py [--steps N] [--repeat R] [--no-background]``
+
+Where the time goes (free body, 100,000 steps, measured with process CPU time here): the
+recorder's NumPy work ~0.1-0.2 s, rerun encoding/writing the ~55 MB ~0.25 s; the checked
+run itself is ~0.25-0.5 s on 2 cores, so the 25% target is not met on this machine.
 """
 
 from __future__ import annotations
@@ -29,7 +33,8 @@ def _sim(name: str, keyframe: str):
     return Simulation(model, name=nm, keyframe=keyframe)
 
 
-def _run(name: str, keyframe: str, steps: int, path: Path | None) -> float:
+def _run(name: str, keyframe: str, steps: int, path: Path | None,
+         background: bool = True) -> float:
     from attitude_lab.pipeline import execute, run_info
     from attitude_lab.record.sink import RerunSink
 
@@ -37,8 +42,7 @@ def _run(name: str, keyframe: str, steps: int, path: Path | None) -> float:
     sinks = []
     t0 = time.perf_counter()
     if path is not None:
-        sinks.append(RerunSink(sim.info, run_info(sim), save=path,
-                               background=os.environ.get("BG", "1") == "1"))
+        sinks.append(RerunSink(sim.info, run_info(sim), save=path, background=background))
     execute(sim, steps, sinks=sinks)   # finish() flushes and closes the file
     return time.perf_counter() - t0
 
@@ -47,6 +51,8 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=100_000)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--no-background", action="store_true",
+                    help="encode on the caller's thread instead of the sink's worker")
     args = ap.parse_args()
     ok = True
     with tempfile.TemporaryDirectory() as tmp:
@@ -58,7 +64,7 @@ def main() -> int:
             base, rec = [], []
             for _ in range(args.repeat):
                 base.append(_run(name, kf, args.steps, None))
-                rec.append(_run(name, kf, args.steps, path))
+                rec.append(_run(name, kf, args.steps, path, not args.no_background))
             b, r = min(base), min(rec)
             size = os.path.getsize(path)
             ratio = r / b
