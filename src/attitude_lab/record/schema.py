@@ -129,17 +129,12 @@ def mujoco_quat2mat(q: np.ndarray) -> np.ndarray:
     q00, q01, q02, q03 = w * w, w * x, w * y, w * z
     q11, q12, q13 = x * x, x * y, x * z
     q22, q23, q33 = y * y, y * z, z * z
-    R = np.empty((*q.shape[:-1], 9))
-    R[..., 0] = (q00 - q22) + (q11 - q33)
-    R[..., 4] = (q00 + q22) - (q11 + q33)
-    R[..., 8] = (q00 - q22) + (q33 - q11)
-    R[..., 1] = 2 * (q12 - q03)
-    R[..., 2] = 2 * (q13 + q02)
-    R[..., 3] = 2 * (q12 + q03)
-    R[..., 5] = 2 * (q23 - q01)
-    R[..., 6] = 2 * (q13 - q02)
-    R[..., 7] = 2 * (q23 + q01)
-    R[np.all(q == np.array([1.0, 0.0, 0.0, 0.0]), axis=-1)] = np.eye(3).reshape(9)
+    R = np.stack([(q00 - q22) + (q11 - q33), 2 * (q12 - q03), 2 * (q13 + q02),
+                  2 * (q12 + q03), (q00 + q22) - (q11 + q33), 2 * (q23 - q01),
+                  2 * (q13 - q02), 2 * (q23 + q01), (q00 - q22) + (q33 - q11)], axis=-1)
+    ident = (w == 1.0) & (x == 0.0) & (y == 0.0) & (z == 0.0)
+    if ident.any():
+        R[ident] = np.eye(3).reshape(9)
     return R.reshape(*q.shape[:-1], 3, 3)
 
 

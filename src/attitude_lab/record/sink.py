@@ -107,7 +107,17 @@ def _scalars(values: np.ndarray) -> list[rr.ComponentColumn]:
 
 
 def _bits(a: np.ndarray) -> np.ndarray:
-    return np.ascontiguousarray(a, dtype=np.float64).view(np.uint64)
+    """The float64 bit patterns of ``a`` as uint64 (a view when the last axis allows)."""
+    a = np.asarray(a, dtype=np.float64)
+    if a.ndim and a.strides[-1] == 8:
+        return a.view(np.uint64)
+    return np.ascontiguousarray(a).view(np.uint64)
+
+
+def _rows_differ(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(n,) bool: rows of two (n, ...) float64 arrays that differ in any bit."""
+    d = _bits(a) != _bits(b)
+    return np.any(d, axis=tuple(range(1, d.ndim))) if d.ndim > 1 else d
 
 
 def _rgba8(rgba: Any) -> list[int]:
@@ -467,7 +477,7 @@ class RerunSink:
             col += w
         # the world body: stored only where it is not the identity pose (in MuJoCo: never)
         world = np.concatenate([xpos[:, 0], xquat[:, 0], xmat[:, 0].reshape(n, 9)], axis=1)
-        odd = np.any(_bits(world) != _bits(sc.WORLD_KINEMATICS)[None], axis=1)
+        odd = _rows_differ(world, np.broadcast_to(sc.WORLD_KINEMATICS, world.shape))
         sparse = {sc.WORLD_FIELD: (world[odd], odd.astype(np.int32))}
         # next state: stored only where it is not the next row's state (always the last row)
         for f, base in (("qpos_next", chunk.qpos), ("qvel_next", chunk.qvel)):
@@ -475,7 +485,7 @@ class RerunSink:
             base = np.asarray(base, dtype=np.float64).reshape(n, -1)
             need = np.ones(n, dtype=bool)
             if nxt.shape[1]:
-                need[:-1] = np.any(_bits(nxt[:-1]) != _bits(base[1:]), axis=1)
+                need[:-1] = _rows_differ(nxt[:-1], base[1:])
             sparse[f] = (nxt[need], need.astype(np.int32))
         p = _Packed(np.array(chunk.step, dtype=np.int64), dense, world, xmat, sparse,
                     self._dense_layout, info.nbody)
@@ -491,9 +501,9 @@ class RerunSink:
         for f, got, want in ((sc.XMAT_FIELD, p_xmat[:, 1:], p.xmat[:, 1:]),
                              (sc.SITE_POS_FIELD, p_spos, p.site_xpos),
                              (sc.SITE_MAT_FIELD, p_smat, p.site_xmat)):
-            want = want.reshape(n, -1)
-            miss = np.any(_bits(got.reshape(n, -1)) != _bits(want), axis=1)
-            p.sparse[f] = (want[miss], miss.astype(np.int32))
+            miss = _rows_differ(got, want)
+            width = int(np.prod(want.shape[1:]))
+            p.sparse[f] = (want[miss].reshape(int(miss.sum()), width), miss.astype(np.int32))
         p.checksum = sc.checksum([p.dense] + [p.sparse[f][0] for f in sc.CHECKSUM_PARTS[1:]]
                                  + [p.xmat, p.site_xpos, p.site_xmat], n)
 
