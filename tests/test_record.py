@@ -314,6 +314,10 @@ def test_entity_tree_mirrors_the_body_tree(tmp_path):
     for g in ("cap", "cyl", "ell", "sph", "cube"):
         assert any(s.endswith(f"/geoms/{g}") for s in static), g
     assert "/world/paths/free" in temporal and "/world/paths/base" not in temporal
+    for c in RrdReader(str(path)).stream().filter(content="/world/paths/**",
+                                                   is_static=True).to_chunks():
+        # static strips would win over the temporal ones and hide the path in the viewer
+        assert "LineStrips3D:strips" not in c.to_record_batch().schema.names
     # composing the recorded parent-relative poses (x, y, z, w) gives MuJoCo's world pose
     xquat = np.concatenate([c.xquat for c in keep.chunks])
     xpos = np.concatenate([c.xpos for c in keep.chunks])

@@ -307,8 +307,10 @@ class RerunSink:
                    [200, 60, 160, 255]]
         for i, (b, _) in enumerate(self.free_bodies):
             rec.log(f"{sc.PATHS}/{self.body_label[b]}",
-                    rr.LineStrips3D([], colors=[palette[i % len(palette)]],
-                                    radii=rr.Radius.ui_points(1.5)), static=True)
+                    # colour and width only: static strips would hide the temporal ones
+                    rr.LineStrips3D.from_fields(colors=[palette[i % len(palette)]],
+                                                radii=rr.Radius.ui_points(2.0)),
+                    static=True)
         self._log_series_names()
         rec.log(sc.MODEL, rr.AnyValues(**{sc.INFO_JSON: sc.model_info_to_json(info),
                                          "format": sc.RECORDING_FORMAT}), static=True)
