@@ -27,6 +27,7 @@ import platform
 import sys
 import uuid
 from concurrent.futures import Future, ThreadPoolExecutor
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -174,11 +175,11 @@ class _Packed:
         out[:, 1:] = self._cols[f].reshape(self._n, self._nbody - 1, w)
         return out
 
-    @property
+    @cached_property
     def xpos(self) -> np.ndarray:
         return self._bodies("xpos", 3, 0)
 
-    @property
+    @cached_property
     def xquat(self) -> np.ndarray:
         return self._bodies("xquat", 4, 3)
 
