@@ -109,9 +109,10 @@ def execute(sim: Any, n_steps: int, *, sinks: Iterable[Any] = (),
     diverged: SimulationDiverged | None = None
     done = 0
     t0 = time.perf_counter()
+    chunks = sim.run(n_steps)
     try:
         try:
-            for chunk in sim.run(n_steps):
+            for chunk in chunks:
                 checks = run_all(sim.info, chunk, tolerances=tolerances, context=context)
                 builder.add(chunk.step, chunk.time, checks)
                 for s in sinks:
@@ -122,10 +123,12 @@ def execute(sim: Any, n_steps: int, *, sinks: Iterable[Any] = (),
         except SimulationDiverged as e:
             diverged = e
     except KeyboardInterrupt as e:
+        chunks.close()   # now, not at garbage collection: waits for the simulation thread
         e.messages = _abort(sinks, f"interrupted after {done} steps")   # for the CLI
         raise
     except Exception as e:
         # a sink or the simulation failed: let the other sinks close cleanly, then re-raise
+        chunks.close()
         _abort(sinks, f"stopped after {done} steps: {e}")
         raise
     wall = time.perf_counter() - t0

@@ -289,23 +289,33 @@ def _same_physics(a: mujoco.MjModel, b: mujoco.MjModel) -> str | None:
 
 
 class _Job:
-    """Run ``fn`` in a daemon thread (``mujoco.rollout`` releases the GIL)."""
+    """Run ``fn`` in a thread (``mujoco.rollout`` releases the GIL).
+
+    Completion is signalled with an :class:`threading.Event`, not ``Thread.join``: a join
+    interrupted by Ctrl-C can leave the thread looking finished while it is still inside
+    ``rollout``, and if the interpreter then shuts down the thread dies inside MuJoCo's C++
+    frames (a segfault). :meth:`result` can be called again after an interruption and always
+    waits for ``fn`` to return. Not a daemon, for the same reason.
+    """
 
     def __init__(self, fn, *args) -> None:
         self._exc: BaseException | None = None
         self._value = None
+        self._done = threading.Event()
 
         def target() -> None:
             try:
                 self._value = fn(*args)
             except BaseException as e:  # re-raised in result()
                 self._exc = e
+            finally:
+                self._done.set()
 
-        self._t = threading.Thread(target=target, daemon=True)
+        self._t = threading.Thread(target=target, daemon=False)
         self._t.start()
 
     def result(self):
-        self._t.join()
+        self._done.wait()
         if self._exc is not None:
             raise self._exc
         return self._value
