@@ -138,14 +138,17 @@ def test_failing_check_exits_1(tmp_path):
     assert c["passed"] is False and c["step"] > 0 and c["body"] == "box"
 
 
+@pytest.mark.parametrize("delay", [2.5, 3.1])
 @pytest.mark.parametrize("sig,code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
-def test_interrupt_exit_codes(sig, code):
+def test_interrupt_exit_codes(sig, code, delay):
+    """Exit 130/143 with one line, and no crash at exit: an interrupted wait for the
+    simulation thread once let it run into interpreter shutdown (a segfault, exit -11)."""
     proc = subprocess.Popen([sys.executable, "-m", "attitude_lab", "run", "--duration",
                              "100000", "--no-record"], cwd=ROOT, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True,
                             env={**os.environ, "PYTHONUNBUFFERED": "1"})
     try:
-        time.sleep(3.0)   # imports done, simulating
+        time.sleep(delay)   # imports done, simulating
         assert proc.poll() is None, proc.communicate()
         proc.send_signal(sig)
         _, err = proc.communicate(timeout=30)
