@@ -92,6 +92,7 @@ def test_validate_user_models(tmp_path):
     (("run", "--timestep", "abc"), ("--timestep", "number")),
     (("run", "tests/models/static_only.xml"), ("no moving body",)),
     (("validate", "tests/models/static_only.xml"), ("no moving body",)),
+    (("run", "--json", "tests"), ("--json tests", "folder")),
 ])
 def test_bad_input_exits_2_with_one_message(args, needles):
     _one_line_error(cli(*args, "--no-record"), *needles)

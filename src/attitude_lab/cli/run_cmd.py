@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import signal
 import sys
 import time
@@ -166,6 +167,20 @@ def _n_steps(duration: float, timestep: float) -> int:
     return n
 
 
+def _check_json_target(path: str | None) -> None:
+    """Fail before simulating if ``--json`` cannot be written."""
+    if not path:
+        return
+    p = Path(path)
+    if p.is_dir():
+        raise UsageError(f"--json {path} is a folder; give a file name")
+    parent = p.parent if str(p.parent) else Path(".")
+    existing = next((d for d in (parent, *parent.parents) if d.exists()), Path("."))
+    if not existing.is_dir() or not os.access(existing, os.W_OK) or (
+            p.exists() and not os.access(p, os.W_OK)):
+        raise UsageError(f"cannot write --json {path}: permission denied or not a folder")
+
+
 def _write_json(path: str, payload: Any) -> None:
     try:
         p = Path(path)
@@ -249,6 +264,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     if getattr(args, "scenario", None):
         scenarios = _scenarios()
         scenario = scenarios.get_scenario(args.scenario)
+    _check_json_target(args.json)
     model_arg = args.model or getattr(scenario, "model", None) or DEFAULT_MODEL
     keyframe = args.keyframe
     if keyframe is None:
@@ -268,6 +284,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def cmd_validate(args: argparse.Namespace) -> int:
     """``attitude-lab validate PATH.xml [...]``: every model, random state and controls."""
+    _check_json_target(args.json)
     console = _console()
     status = 0
     reports = []
