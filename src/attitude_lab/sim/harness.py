@@ -683,7 +683,7 @@ class Simulation:
                     if pending is None:
                         pending = self._start_rollout(starts[i], end, state)
                     job, buf, s, n = pending
-                    warnings, bad, ready = job.result()
+                    warnings, bad = job.result()
                     pending = None
                     if bad is None and warnings.any():
                         # locate the step that warned: replay the chunk step by step
@@ -692,7 +692,6 @@ class Simulation:
                     if bad is None and i + 1 < len(starts):
                         pending = self._start_rollout(starts[i + 1], end, buf.state[n])
                 else:
-                    ready = None
                     buf, s, n = self._take(starts[i], end, state)
                     done = self._loop(buf, s, n, self.policy)
                     warnings = self._cd.warning.number.copy()
@@ -714,7 +713,7 @@ class Simulation:
                     raise err
                 self.step = s + n
                 state = buf.state[n].copy()
-                yield ready if ready is not None else self._chunk(buf, s, n)
+                yield self._chunk(buf, s, n)
             self._sync(state)
         finally:
             if pending is not None:
@@ -731,16 +730,14 @@ class Simulation:
                        state: np.ndarray) -> tuple[_Job, _Buffers, int, int]:
         buf, s, n = self._take(start, end, state)
         self._controls(buf, s, n)
-        return _Job(self._rollout_and_unpack, buf, s, n), buf, s, n
+        return _Job(self._rollout_and_scan, buf, n), buf, s, n
 
-    def _rollout_and_unpack(self, buf: _Buffers, start: int,
-                            n: int) -> tuple[np.ndarray, int | None, Chunk | None]:
-        """In the worker thread: simulate, scan for divergence and, if all is well, copy the
-        rows into the chunk's contiguous fields (NumPy copies release the GIL too)."""
+    def _rollout_and_scan(self, buf: _Buffers, n: int) -> tuple[np.ndarray, int | None]:
+        """In the worker thread: simulate and scan for divergence. (Copying the rows into
+        the chunk's fields is left to the consuming thread: measured, the simulation thread
+        is the busier one.)"""
         warnings = self._rollout(buf, n)
-        bad = self._first_bad(buf, n)
-        chunk = self._chunk(buf, start, n) if bad is None and not warnings.any() else None
-        return warnings, bad, chunk
+        return warnings, self._first_bad(buf, n)
 
     def _sync(self, state: np.ndarray) -> None:
         """Put ``state`` into ``self.data`` (and recompute its derived quantities)."""
