@@ -114,24 +114,36 @@ def aligned_sites(info: Any) -> np.ndarray:
     return np.flatnonzero(np.all(q == np.array([1.0, 0.0, 0.0, 0.0]), axis=1))
 
 
-def mujoco_quat2mat(q: np.ndarray) -> np.ndarray:
+#: Rows per block in :func:`predict_kinematics` (temporaries stay in the CPU cache).
+PREDICT_BLOCK_ROWS = 512
+
+
+def mujoco_quat2mat(q: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """``mju_quat2Mat`` with MuJoCo 4's operation order (its bits, not just its value).
 
     Parameters
     ----------
     q : (..., 4) array, (w, x, y, z)
+    out : (..., 9) float64 array, optional
+        Written in place (row-major matrix entries).
 
     Returns
     -------
-    (..., 3, 3) array
+    (..., 3, 3) array (a view of ``out`` when given)
     """
     w, x, y, z = (q[..., i] for i in range(4))
+    R = np.empty((*q.shape[:-1], 9)) if out is None else out
     q00, q01, q02, q03 = w * w, w * x, w * y, w * z
     q11, q12, q13 = x * x, x * y, x * z
     q22, q23, q33 = y * y, y * z, z * z
-    R = np.stack([(q00 - q22) + (q11 - q33), 2 * (q12 - q03), 2 * (q13 + q02),
-                  2 * (q12 + q03), (q00 + q22) - (q11 + q33), 2 * (q23 - q01),
-                  2 * (q13 - q02), 2 * (q23 + q01), (q00 - q22) + (q33 - q11)], axis=-1)
+    # (q00 - q22) + (q11 - q33) etc.; 2 * (a - b) == (a - b) * 2 bit for bit
+    np.add(q00 - q22, q11 - q33, out=R[..., 0])
+    np.subtract(q00 + q22, q11 + q33, out=R[..., 4])
+    np.add(q00 - q22, q33 - q11, out=R[..., 8])
+    for k, a, b, sign in ((1, q12, q03, -1), (2, q13, q02, 1), (3, q12, q03, 1),
+                            (5, q23, q01, -1), (6, q13, q02, -1), (7, q23, q01, 1)):
+        (np.add if sign > 0 else np.subtract)(a, b, out=R[..., k])
+        R[..., k] *= 2.0
     ident = (w == 1.0) & (x == 0.0) & (y == 0.0) & (z == 0.0)
     if ident.any():
         R[ident] = np.eye(3).reshape(9)
@@ -157,6 +169,8 @@ def predict_kinematics(info: Any, xpos: np.ndarray, xquat: np.ndarray
     here: every bit reproduced for the bundled and test models except ~4e-5 of rotated-site
     rows; rows that differ are stored as exceptions, and the reader checks the rebuilt arrays
     against the checksum of the captured ones, so the round trip is exact either way.
+    Evaluated in blocks of :data:`PREDICT_BLOCK_ROWS` rows so that the temporaries stay in
+    the CPU cache (~3x faster than whole-chunk arrays here).
 
     Parameters
     ----------
@@ -169,19 +183,33 @@ def predict_kinematics(info: Any, xpos: np.ndarray, xquat: np.ndarray
     site_xpos : (n, nsite, 3) array
     site_xmat : (n, nsite, 3, 3) array
     """
-    xmat = mujoco_quat2mat(xquat)
+    n, nb = xquat.shape[0], xquat.shape[1]
     sb = np.asarray(info.site_bodyid, dtype=np.int64)
+    ns = sb.size
     p = np.asarray(info.site_pos, dtype=np.float64).reshape(-1, 3)
-    M = xmat[:, sb]
-    pos = np.empty((xpos.shape[0], sb.size, 3))
-    for i in range(3):
-        pos[..., i] = M[..., i, 0] * p[:, 0] + M[..., i, 1] * p[:, 1] + M[..., i, 2] * p[:, 2]
-    pos += xpos[:, sb]
     qs = np.asarray(info.site_quat, dtype=np.float64).reshape(-1, 4)
-    site_xmat = mujoco_quat2mat(mujoco_mulquat(xquat[:, sb], qs[None]))
     al = aligned_sites(info)
-    site_xmat[:, al] = M[:, al]
-    return xmat, pos, site_xmat
+    rot = np.setdiff1d(np.arange(ns), al)
+    xmat = np.empty((n, nb, 9))
+    pos = np.empty((n, ns, 3))
+    site_xmat = np.empty((n, ns, 9))
+    for s in range(0, n, PREDICT_BLOCK_ROWS):
+        e = min(n, s + PREDICT_BLOCK_ROWS)
+        M = mujoco_quat2mat(xquat[s:e], out=xmat[s:e])          # (m, nb, 3, 3) view
+        if not ns:
+            continue
+        Ms = M[:, sb]
+        ps = pos[s:e]
+        for i in range(3):
+            ps[..., i] = Ms[..., i, 0] * p[:, 0] + Ms[..., i, 1] * p[:, 1] \
+                + Ms[..., i, 2] * p[:, 2]
+        ps += xpos[s:e, sb]
+        if al.size:
+            site_xmat[s:e, al] = Ms[:, al].reshape(e - s, al.size, 9)
+        if rot.size:
+            site_xmat[s:e, rot] = mujoco_quat2mat(
+                mujoco_mulquat(xquat[s:e, sb[rot]], qs[rot][None])).reshape(e - s, rot.size, 9)
+    return xmat.reshape(n, nb, 3, 3), pos, site_xmat.reshape(n, ns, 3, 3)
 
 
 def dense_layout(info: Any) -> list[tuple[str, int]]:

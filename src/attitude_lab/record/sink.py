@@ -89,6 +89,15 @@ def _fsl(values: np.ndarray, dtype: Any = np.float64) -> pa.Array:
     return pa.FixedSizeListArray.from_arrays(pa.array(flat.reshape(-1)), flat.shape[1])
 
 
+def _fsl32(values: np.ndarray, width: int) -> pa.Array:
+    """(m, width) float32 array -> arrow FixedSizeList<width, float32 not null>, the type
+    of rerun's Vec3D/Quaternion components (what ``rr.Transform3D.columns`` builds, ~4x
+    cheaper)."""
+    flat = pa.array(np.ascontiguousarray(values, dtype=np.float32).reshape(-1))
+    return pa.FixedSizeListArray.from_arrays(
+        flat, type=pa.list_(pa.field("item", pa.float32(), nullable=False), width))
+
+
 def _raw_column(field: str, values: pa.Array, lengths: np.ndarray | None = None
                 ) -> rr.ComponentColumn:
     desc = rr.ComponentDescriptor(sc.raw_component(field), archetype=sc.RAW_ARCHETYPE)
@@ -278,6 +287,10 @@ class RerunSink:
         self.path_stride = max(1, round(PATH_INTERVAL_S / float(info.timestep)))
         self.body_label = [escape(n) for n in info.body_names]
         self._dense_layout = sc.dense_layout(info)
+        # body indices - 1 of the bodies whose parent is not the world body
+        self._nonroot = [b - 1 for b in range(1, info.nbody) if int(self.body_parent[b]) != 0]
+        self._transform_descs = (rr.Transform3D.descriptor_translation(),
+                                 rr.Transform3D.descriptor_quaternion())
         self._dense_width = sum(w for _, w in self._dense_layout)
 
     def _axis_length(self, body: int) -> float:
@@ -542,22 +555,29 @@ class RerunSink:
         nb = self.info.nbody
         if nb < 2:
             return
+        n = len(chunk)
         xpos = np.asarray(chunk.xpos, dtype=np.float64)
         xquat = np.asarray(chunk.xquat, dtype=np.float64)
-        xmat = np.asarray(chunk.xmat, dtype=np.float64)
-        parent = self.body_parent[1:]
-        # pose of each body in its parent's frame: q_parent_body = q_world_parent* ⊗ q_world_body,
+        # pose of each body in its parent's frame, body-major so that every body's rows are
+        # contiguous: children of the world body (MuJoCo's world pose is the identity) take
+        # their world pose; others q_parent_body = q_world_parent* ⊗ q_world_body,
         # p_parent_body = R_world_parentᵀ (p_world_body - p_world_parent)
-        q_parent_body = al.quat_multiply(al.quat_conjugate(xquat[:, parent]), xquat[:, 1:])
-        d_world = xpos[:, 1:] - xpos[:, parent]
-        p_parent_body = np.einsum("nbji,nbj->nbi", xmat[:, parent], d_world)
-        q_xyzw = al.quat_wxyz_to_xyzw(q_parent_body).astype(np.float32)
-        p32 = p_parent_body.astype(np.float32)
-        for i, b in enumerate(range(1, nb)):
-            self.rec.send_columns(
-                self.body_paths[b], indexes=idx,
-                columns=rr.Transform3D.columns(translation=p32[:, i], quaternion=q_xyzw[:, i]),
-                strict=True)
+        q_rel = np.ascontiguousarray(xquat[:, 1:].transpose(1, 0, 2))    # (nb-1, n, 4)
+        p_rel = np.ascontiguousarray(xpos[:, 1:].transpose(1, 0, 2))     # (nb-1, n, 3)
+        for i in self._nonroot:
+            b, par = i + 1, int(self.body_parent[i + 1])
+            q_rel[i] = al.quat_multiply(al.quat_conjugate(xquat[:, par]), xquat[:, b])
+            d = xpos[:, b] - xpos[:, par]
+            R = np.asarray(chunk.xmat, dtype=np.float64)[:, par].reshape(n, 3, 3)
+            p_rel[i] = R[:, 0] * d[:, 0:1] + R[:, 1] * d[:, 1:2] + R[:, 2] * d[:, 2:3]
+        q32 = al.quat_wxyz_to_xyzw(q_rel).astype(np.float32)
+        p32 = p_rel.astype(np.float32)
+        t_desc, q_desc = self._transform_descs
+        for i in range(nb - 1):
+            cols = [rr.ComponentColumn(t_desc, rr.AnyBatchValue(t_desc, _fsl32(p32[i], 3))),
+                    rr.ComponentColumn(q_desc, rr.AnyBatchValue(q_desc, _fsl32(q32[i], 4)))]
+            self.rec.send_columns(self.body_paths[i + 1], indexes=idx, columns=cols,
+                                  strict=True)
 
     def _send_plots(self, chunk: Any, checks: list[ChunkCheck], idx: list[rr.TimeColumn]
                     ) -> None:
