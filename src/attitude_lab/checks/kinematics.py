@@ -39,10 +39,10 @@ from attitude_lab.sim.capture import (
 def reference_qpos(info: ModelInfo) -> np.ndarray:
     """``qpos0`` (nq,): hinge/slide joints move by ``qpos - qpos0`` (MJCF ``ref``).
 
-    Taken from ``info.qpos0`` (the harness attaches it); zeros (no ``ref``) if absent.
+    Taken from ``info.qpos0``; zeros (no ``ref``) for a hand-made ModelInfo without it.
     """
-    q0 = getattr(info, "qpos0", None)
-    if q0 is None or np.shape(q0) != (info.nq,):
+    q0 = info.qpos0
+    if np.shape(q0) != (info.nq,):
         return np.zeros(info.nq)
     return np.asarray(q0, dtype=np.float64)
 
@@ -76,7 +76,7 @@ def forward_kinematics(info: ModelInfo, qpos: np.ndarray, *,
     p_world = np.zeros((n, nb, 3))
     q_world = np.zeros((n, nb, 4))
     q_world[:, 0, 0] = 1.0
-    mocap = np.asarray(getattr(info, "body_mocapid", np.full(nb, -1)))
+    mocap = info.body_mocapid if len(info.body_mocapid) == nb else np.full(nb, -1)
     for b in range(1, nb):
         par = int(info.body_parentid[b])
         ja, jn = int(info.body_jntadr[b]), int(info.body_jntnum[b])

@@ -255,17 +255,10 @@ def check_euler_roundtrip(info: ModelInfo, chunk: Chunk, tol: dict | None = None
 
 # ------------------------------------------------------------------------- (e)
 def _is_torque_free(info: ModelInfo) -> tuple[bool, str]:
-    tf = getattr(info, "torque_free", None)
-    if tf is not None:
-        return bool(tf), str(getattr(info, "torque_free_reason", ""))
-    # without the harness's verdict: what ModelInfo alone can tell
-    if not (info.njnt == 1 and int(info.jnt_type[0]) == JOINT_FREE and info.nbody == 2):
-        return False, "not a single free body"
-    if np.any(np.asarray(info.gravity) != 0):
-        return False, "gravity is on"
-    if info.nu:
-        return False, "the model has actuators"
-    return True, ""
+    """The harness's verdict (``ModelInfo.torque_free``) on whether L and E are conserved."""
+    if info.torque_free:
+        return True, ""
+    return False, info.torque_free_reason or "not known to be torque-free"
 
 
 def momentum_and_energy(info: ModelInfo, qpos: np.ndarray,

@@ -425,10 +425,11 @@ class ScenarioRun:
                                    what="--accel-bias", rng=rng))
 
         # --- model: rotors, IMU, mass properties
-        from attitude_lab.sim.actuators import actuator_table_from_xml
-
-        table = actuator_table_from_xml(info.xml, what=f"model {info.name!r}")
-        self.geometry = rotor_geometry(info, table.gear, table.trntype, table.trnid)
+        if info.actuator_gear.shape != (info.nu, 6):
+            raise ModelError(f"model {info.name!r}: its ModelInfo has no actuator gear "
+                             f"(made by an older attitude-lab?); reload the model")
+        self.geometry = rotor_geometry(info, info.actuator_gear, info.actuator_trntype,
+                                       info.actuator_trnid[:, 0])
         self.mixer = Mixer(self.geometry)
         self.layout = imu_layout(info)
         self.imu_spec = imu_spec

@@ -95,6 +95,22 @@ class ModelInfo:
     keyframes : list[str]
     xml : str
         The model's XML (as saved by MuJoCo), for recordings and hashes.
+    qpos0 : (nq,) array
+        Reference configuration: hinge/slide joints rotate/translate by ``qpos - qpos0``
+        (MJCF ``ref``).
+    torque_free : bool
+        Whether angular momentum and kinetic energy must be conserved (zero gravity, no
+        actuation, contacts, damping, springs ...); ``torque_free_reason`` says why not.
+    torque_free_reason : str
+    body_mocapid : (nbody,) int array
+        >= 0 for mocap bodies (posed by ``mocap_pos/quat``, not by joints), else -1.
+    actuator_gear : (nu, 6) array
+        MuJoCo ``actuator_gear``: for a site transmission, force (0:3) and torque (3:6) per
+        unit control in the SITE frame.
+    actuator_trntype : (nu,) int array
+        mjtTrn: 0 joint, 1 jointinparent, 2 slidercrank, 3 tendon, 4 site, 5 body.
+    actuator_trnid : (nu, 2) int array
+        Transmission target id (site id for a site transmission) and reference site id.
     """
 
     name: str
@@ -135,6 +151,13 @@ class ModelInfo:
     geoms: list[dict] = field(default_factory=list)
     keyframes: list[str] = field(default_factory=list)
     xml: str = ""
+    qpos0: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    torque_free: bool = False
+    torque_free_reason: str = ""
+    body_mocapid: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    actuator_gear: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))
+    actuator_trntype: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    actuator_trnid: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
 
     @property
     def nbody(self) -> int:

@@ -156,12 +156,8 @@ def extract_model_info(model: mujoco.MjModel, name: str, *,
     Returns
     -------
     ModelInfo
-        See :class:`attitude_lab.sim.capture.ModelInfo`. Two extra attributes are attached
-        (as dataclass fields once ``ModelInfo`` declares them): ``qpos0`` ``(nq,)``, the
-        reference configuration (hinge/slide joints rotate/translate by ``qpos - qpos0``),
-        ``torque_free`` / ``torque_free_reason`` (whether angular momentum and kinetic energy
-        must be conserved) and ``body_mocapid`` ``(nbody,)`` (>= 0 for mocap bodies, whose
-        pose is an input, not a function of ``qpos``).
+        See :class:`attitude_lab.sim.capture.ModelInfo` (every field filled, including
+        ``qpos0``, ``torque_free``, ``body_mocapid`` and the actuator transmissions).
     """
     O = mujoco.mjtObj
     xml = model_xml(model, spec)
@@ -236,15 +232,14 @@ def extract_model_info(model: mujoco.MjModel, name: str, *,
         keyframes=[_name(model, O.mjOBJ_KEY, i, "key") for i in range(model.nkey)],
         xml=xml,
     )
-    extras = {"qpos0": model.qpos0.astype(np.float64), "torque_free": torque_free,
-              "torque_free_reason": reason,
-              "body_mocapid": model.body_mocapid.astype(np.int64)}
-    declared = {f.name for f in fields(ModelInfo)}
-    kw.update({k: v for k, v in extras.items() if k in declared})
+    kw.update(
+        qpos0=model.qpos0.astype(np.float64), torque_free=torque_free,
+        torque_free_reason=reason, body_mocapid=model.body_mocapid.astype(np.int64),
+        actuator_gear=np.array(model.actuator_gear, dtype=np.float64).reshape(-1, 6),
+        actuator_trntype=np.array(model.actuator_trntype, dtype=np.int64).reshape(-1),
+        actuator_trnid=np.array(model.actuator_trnid, dtype=np.int64).reshape(-1, 2),
+    )
     info = ModelInfo(**kw)
-    for k, v in extras.items():
-        if k not in declared:
-            object.__setattr__(info, k, v)   # until ModelInfo declares these fields
     return info
 
 
