@@ -34,9 +34,19 @@ def _one_line_error(p: subprocess.CompletedProcess, *needles: str) -> None:
         assert n in err, (n, err)
 
 
-def test_run_default_writes_json(tmp_path):
+def test_run_default_is_the_quadrotor_flip_demo(tmp_path):
     out = tmp_path / "report.json"
-    p = cli("run", "--duration", "0.5", "--no-record", "--json", str(out))
+    p = cli("run", "--duration", "0.4", "--no-record", "--json", str(out))
+    assert p.returncode == 0, p.stderr
+    r = json.loads(out.read_text())
+    assert r["model"] == "quadrotor" and r["passed"] is True
+    assert r["info"]["metrics"]["scenario"] == "flip"
+    assert r["info"]["metrics"]["estimator"] in ("mahony", "complementary")
+
+
+def test_run_free_body_writes_json(tmp_path):
+    out = tmp_path / "report.json"
+    p = cli("run", "free_body", "--duration", "0.5", "--no-record", "--json", str(out))
     assert p.returncode == 0, p.stderr
     assert "all checks passed" in p.stdout and "quat_propagation" in p.stdout
     r = json.loads(out.read_text())
@@ -128,7 +138,8 @@ def test_failing_check_exits_1(tmp_path):
         "orig = al.matrix_from_quat\n"
         "al.matrix_from_quat = lambda q: np.swapaxes(orig(q), -1, -2)\n"
         "from attitude_lab.cli import main\n"
-        f"sys.exit(main(['run', '--duration', '1', '--no-record', '--json', {str(out)!r}]))\n"
+        f"sys.exit(main(['run', 'free_body', '--duration', '1', '--no-record', '--json', "
+        f"{str(out)!r}]))\n"
     )
     p = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
                        text=True, timeout=120)
@@ -144,9 +155,9 @@ def test_failing_check_exits_1(tmp_path):
 def test_interrupt_exit_codes(sig, code, delay):
     """Exit 130/143 with one line, and no crash at exit: an interrupted wait for the
     simulation thread once let it run into interpreter shutdown (a segfault, exit -11)."""
-    proc = subprocess.Popen([sys.executable, "-m", "attitude_lab", "run", "--duration",
-                             "100000", "--no-record"], cwd=ROOT, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True,
+    proc = subprocess.Popen([sys.executable, "-m", "attitude_lab", "run", "free_body",
+                             "--duration", "100000", "--no-record"], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env={**os.environ, "PYTHONUNBUFFERED": "1"})
     try:
         time.sleep(delay)   # imports done, simulating

@@ -1,7 +1,9 @@
 """``attitude-lab run``, ``validate`` and ``models``.
 
-- ``run [MODEL]``: simulate a bundled model (default ``free_body``, keyframe
-  ``spin_intermediate``) or an MJCF file, check every step, print the summary.
+- ``run [MODEL]``: simulate a bundled model or an MJCF file, check every step, print the
+  summary. Without MODEL: the quadrotor's ``flip`` scenario (360° pitch and roll flips
+  through ZYX gimbal lock, attitude estimator running), the default demo. ``run free_body``
+  shows the Dzhanibekov flip (keyframe ``spin_intermediate``).
 - ``validate PATH.xml [...]``: the same for user models, from a random initial state with
   random controls.
 - ``models``: the bundled models, one line each.
@@ -24,8 +26,7 @@ from typing import Any
 
 from attitude_lab.errors import AttitudeLabError, UsageError
 
-DEFAULT_MODEL = "free_body"
-DEFAULT_KEYFRAME = "spin_intermediate"
+DEFAULT_MODEL = "free_body"          # when flight scenarios are unavailable
 DEFAULT_DURATION = 10.0          # s, run: long enough for the free body's first flips
 DEFAULT_VALIDATE_DURATION = 2.0  # s, validate: random states, many models
 PROGRESS_AFTER_S = 2.0           # show a progress bar once a run has taken this long
@@ -52,7 +53,9 @@ def _common(p: argparse.ArgumentParser, duration: float) -> None:
                    help="integration step in seconds (default: the model's)")
     p.add_argument("--integrator", default=None, metavar="NAME",
                    help="euler, implicit, implicitfast or rk4 (default: the model's)")
-    p.add_argument("--keyframe", default=None, metavar="NAME", help="initial state keyframe")
+    p.add_argument("--keyframe", default=None, metavar="NAME",
+                   help="initial state keyframe (run: default the model's first keyframe, "
+                   "if it has any; validate: a random state)")
     p.add_argument("--seed", type=int, default=0, metavar="N",
                    help="seed of random states and controls (default 0)")
     p.add_argument("--json", default=None, metavar="FILE", help="write the report as JSON")
@@ -69,8 +72,8 @@ def register(subparsers: Any) -> None:
         description="Simulate a bundled model or an MJCF file; every step, every body's "
         "pose from MuJoCo is checked against attitude-lab's own rotation math.")
     run.add_argument("model", nargs="?", default=None, metavar="MODEL",
-                     help=f"bundled model name or MJCF path (default {DEFAULT_MODEL} with "
-                     f"keyframe {DEFAULT_KEYFRAME})")
+                     help="bundled model name or MJCF path (default: the quadrotor's 'flip' "
+                     "scenario)")
     _common(run, DEFAULT_DURATION)
     add_output_arguments(run)
     scenarios = _scenarios()
@@ -203,6 +206,11 @@ def _simulate(args: argparse.Namespace, model_arg: str, *, keyframe: str | None,
     duration = _seconds(args.duration, "--duration")
     timestep = _seconds(args.timestep, "--timestep")
     model, name = load_model(model_arg)
+    if keyframe is None and not random and model.nkey > 0:
+        # bundled models put their showcase state first (free_body: spin_intermediate)
+        import mujoco
+
+        keyframe = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_KEY, 0) or None
     sim = Simulation(model, name=name, integrator=args.integrator, timestep=timestep,
                      keyframe=keyframe, random_state=random, seed=args.seed,
                      policy=RandomPolicy(args.seed) if random else None,
@@ -261,16 +269,16 @@ def cmd_run(args: argparse.Namespace) -> int:
     """``attitude-lab run``."""
     console = _console()
     scenario = None
+    scenarios = _scenarios()
+    if args.model is None and not getattr(args, "scenario", None) and scenarios is not None:
+        args.scenario = scenarios.DEFAULT_SCENARIO   # the default demo: the quadrotor flip
     if getattr(args, "scenario", None):
-        scenarios = _scenarios()
         scenario = scenarios.get_scenario(args.scenario)
     _check_json_target(args.json)
     model_arg = args.model or getattr(scenario, "model", None) or DEFAULT_MODEL
     keyframe = args.keyframe
     if keyframe is None:
         keyframe = getattr(scenario, "keyframe", None)
-        if keyframe is None and args.model is None and scenario is None:
-            keyframe = DEFAULT_KEYFRAME
     with _Signals() as sig:
         try:
             report = _simulate(args, model_arg, keyframe=keyframe, random=False,
@@ -319,6 +327,11 @@ def cmd_models(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return 2
     width = max(len(n) for n, _ in models)
+    scenarios = _scenarios()
     for name, desc in models:
         print(f"{name:<{width}}  {desc}".rstrip())
+        if scenarios is not None and name == "quadrotor":
+            print(f"{'':<{width}}  scenarios (attitude-lab run --scenario NAME):")
+            for line in scenarios.scenario_help().splitlines():
+                print(f"{'':<{width}}    {line}")
     return 0
