@@ -114,50 +114,67 @@ def aligned_sites(info: Any) -> np.ndarray:
     return np.flatnonzero(np.all(q == np.array([1.0, 0.0, 0.0, 0.0]), axis=1))
 
 
-#: Rows per block in :func:`predict_kinematics` (temporaries stay in the CPU cache).
-PREDICT_BLOCK_ROWS = 512
+def _quat2mat_cm(w: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray,
+                 out: np.ndarray) -> np.ndarray:
+    """``mju_quat2Mat`` on component-major arrays: ``out[k]`` (k = 0..8, row-major entry)
+    from the quaternion components (same shapes), with MuJoCo 4's operation order."""
+    q00, q01, q02, q03 = w * w, w * x, w * y, w * z
+    q11, q12, q13 = x * x, x * y, x * z
+    q22, q23, q33 = y * y, y * z, z * z
+    a, b = q00 - q22, q11 - q33
+    np.add(a, b, out=out[0])
+    np.subtract(q33, q11, out=b)
+    np.add(a, b, out=out[8])
+    np.subtract(q00 + q22, q11 + q33, out=out[4])
+    # 2 * (u - v): the doubling is exact, so (u - v) * 2 has the same bits
+    for k, u, v, sign in ((1, q12, q03, -1), (2, q13, q02, 1), (3, q12, q03, 1),
+                          (5, q23, q01, -1), (6, q13, q02, -1), (7, q23, q01, 1)):
+        (np.add if sign > 0 else np.subtract)(u, v, out=out[k])
+        out[k] *= 2.0
+    # mju_quat2Mat returns the exact identity for the unit quaternion (1, 0, 0, 0)
+    cand = np.flatnonzero(w.reshape(-1) == 1.0)
+    if cand.size:
+        xs, ys, zs = x.reshape(-1)[cand], y.reshape(-1)[cand], z.reshape(-1)[cand]
+        hit = cand[(xs == 0.0) & (ys == 0.0) & (zs == 0.0)]
+        if hit.size:
+            where = np.unravel_index(hit, w.shape)     # out may be a non-contiguous view
+            for k in range(9):
+                out[k][where] = 1.0 if k in (0, 4, 8) else 0.0
+    return out
 
 
-def mujoco_quat2mat(q: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+def mujoco_quat2mat(q: np.ndarray) -> np.ndarray:
     """``mju_quat2Mat`` with MuJoCo 4's operation order (its bits, not just its value).
 
     Parameters
     ----------
     q : (..., 4) array, (w, x, y, z)
-    out : (..., 9) float64 array, optional
-        Written in place (row-major matrix entries).
 
     Returns
     -------
-    (..., 3, 3) array (a view of ``out`` when given)
+    (..., 3, 3) array
     """
-    w, x, y, z = (q[..., i] for i in range(4))
-    R = np.empty((*q.shape[:-1], 9)) if out is None else out
-    q00, q01, q02, q03 = w * w, w * x, w * y, w * z
-    q11, q12, q13 = x * x, x * y, x * z
-    q22, q23, q33 = y * y, y * z, z * z
-    # (q00 - q22) + (q11 - q33) etc.; 2 * (a - b) == (a - b) * 2 bit for bit
-    np.add(q00 - q22, q11 - q33, out=R[..., 0])
-    np.subtract(q00 + q22, q11 + q33, out=R[..., 4])
-    np.add(q00 - q22, q33 - q11, out=R[..., 8])
-    for k, a, b, sign in ((1, q12, q03, -1), (2, q13, q02, 1), (3, q12, q03, 1),
-                            (5, q23, q01, -1), (6, q13, q02, -1), (7, q23, q01, 1)):
-        (np.add if sign > 0 else np.subtract)(a, b, out=R[..., k])
-        R[..., k] *= 2.0
-    ident = (w == 1.0) & (x == 0.0) & (y == 0.0) & (z == 0.0)
-    if ident.any():
-        R[ident] = np.eye(3).reshape(9)
-    return R.reshape(*q.shape[:-1], 3, 3)
+    q = np.asarray(q, dtype=np.float64)
+    qc = np.ascontiguousarray(np.moveaxis(q, -1, 0))           # (4, ...) contiguous
+    out = _quat2mat_cm(qc[0], qc[1], qc[2], qc[3], np.empty((9, *q.shape[:-1])))
+    return np.ascontiguousarray(np.moveaxis(out, 0, -1)).reshape(*q.shape[:-1], 3, 3)
+
+
+def _mulquat_cm(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, ...]:
+    """``mju_mulQuat(a, b)`` on component-major (4, ...) arrays; returns the 4 components."""
+    a0, a1, a2, a3 = a
+    b0, b1, b2, b3 = b
+    return ((a0 * b0 - a1 * b1) + (-a2 * b2 - a3 * b3),
+            (a0 * b1 + a1 * b0) + (a2 * b3 - a3 * b2),
+            (a0 * b2 - a1 * b3) + (a2 * b0 + a3 * b1),
+            (a0 * b3 + a1 * b2) + (-a2 * b1 + a3 * b0))
 
 
 def mujoco_mulquat(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``mju_mulQuat(a, b)`` = a ⊗ b with MuJoCo 4's operation order. (..., 4) (w, x, y, z)."""
-    a0, a1, a2, a3 = (a[..., i] for i in range(4))
-    b0, b1, b2, b3 = (b[..., i] for i in range(4))
-    return np.stack([(a0 * b0 - a1 * b1) + (-a2 * b2 - a3 * b3),
-                     (a0 * b1 + a1 * b0) + (a2 * b3 - a3 * b2),
-                     (a0 * b2 - a1 * b3) + (a2 * b0 + a3 * b1),
-                     (a0 * b3 + a1 * b2) + (-a2 * b1 + a3 * b0)], axis=-1)
+    a = np.moveaxis(np.asarray(a, dtype=np.float64), -1, 0)
+    b = np.moveaxis(np.asarray(b, dtype=np.float64), -1, 0)
+    return np.stack(_mulquat_cm(a, b), axis=-1)
 
 
 def predict_kinematics(info: Any, xpos: np.ndarray, xquat: np.ndarray
@@ -169,8 +186,8 @@ def predict_kinematics(info: Any, xpos: np.ndarray, xquat: np.ndarray
     here: every bit reproduced for the bundled and test models except ~4e-5 of rotated-site
     rows; rows that differ are stored as exceptions, and the reader checks the rebuilt arrays
     against the checksum of the captured ones, so the round trip is exact either way.
-    Evaluated in blocks of :data:`PREDICT_BLOCK_ROWS` rows so that the temporaries stay in
-    the CPU cache (~3x faster than whole-chunk arrays here).
+    Computed on component-major (contiguous) arrays, a few whole-chunk NumPy calls (the
+    recorder runs beside the checking thread: fewer, larger calls contend less for the GIL).
 
     Parameters
     ----------
@@ -186,30 +203,36 @@ def predict_kinematics(info: Any, xpos: np.ndarray, xquat: np.ndarray
     n, nb = xquat.shape[0], xquat.shape[1]
     sb = np.asarray(info.site_bodyid, dtype=np.int64)
     ns = sb.size
+    qc = np.ascontiguousarray(np.asarray(xquat, dtype=np.float64).transpose(2, 0, 1))
+    Mc = np.empty((9, n, nb))                                                # (9, n, nb)
+    # the world body (index 0) is (1, 0, 0, 0) in MuJoCo: its matrix is the identity
+    world_ident = bool(np.all(qc[0, :, 0] == 1.0) and not np.any(qc[1:, :, 0]))
+    if world_ident and nb > 1:
+        Mc[:, :, 0] = np.eye(3).reshape(9, 1)
+        sub = qc[:, :, 1:]
+        _quat2mat_cm(sub[0], sub[1], sub[2], sub[3], Mc[:, :, 1:])
+    else:
+        _quat2mat_cm(qc[0], qc[1], qc[2], qc[3], Mc)
+    xmat = np.ascontiguousarray(Mc.transpose(1, 2, 0)).reshape(n, nb, 3, 3)
+    if not ns:
+        return xmat, np.empty((n, 0, 3)), np.empty((n, 0, 3, 3))
     p = np.asarray(info.site_pos, dtype=np.float64).reshape(-1, 3)
     qs = np.asarray(info.site_quat, dtype=np.float64).reshape(-1, 4)
-    al = aligned_sites(info)
-    rot = np.setdiff1d(np.arange(ns), al)
-    xmat = np.empty((n, nb, 9))
-    pos = np.empty((n, ns, 3))
-    site_xmat = np.empty((n, ns, 9))
-    for s in range(0, n, PREDICT_BLOCK_ROWS):
-        e = min(n, s + PREDICT_BLOCK_ROWS)
-        M = mujoco_quat2mat(xquat[s:e], out=xmat[s:e])          # (m, nb, 3, 3) view
-        if not ns:
-            continue
-        Ms = M[:, sb]
-        ps = pos[s:e]
-        for i in range(3):
-            ps[..., i] = Ms[..., i, 0] * p[:, 0] + Ms[..., i, 1] * p[:, 1] \
-                + Ms[..., i, 2] * p[:, 2]
-        ps += xpos[s:e, sb]
-        if al.size:
-            site_xmat[s:e, al] = Ms[:, al].reshape(e - s, al.size, 9)
-        if rot.size:
-            site_xmat[s:e, rot] = mujoco_quat2mat(
-                mujoco_mulquat(xquat[s:e, sb[rot]], qs[rot][None])).reshape(e - s, rot.size, 9)
-    return xmat.reshape(n, nb, 3, 3), pos, site_xmat.reshape(n, ns, 3, 3)
+    Ms = Mc[:, :, sb]                                                        # (9, n, ns)
+    pc = np.ascontiguousarray(np.asarray(xpos, dtype=np.float64)[:, sb].transpose(2, 0, 1))
+    pos_c = np.empty((3, n, ns))
+    for i in range(3):
+        np.add(Ms[3 * i] * p[:, 0] + Ms[3 * i + 1] * p[:, 1] + Ms[3 * i + 2] * p[:, 2],
+               pc[i], out=pos_c[i])
+    smat_c = Ms                         # aligned sites: the body's xmat (a copy already)
+    rot = np.setdiff1d(np.arange(ns), aligned_sites(info))
+    if rot.size:
+        qr = qc[:, :, sb[rot]]                                               # (4, n, r)
+        w, x, y, z = _mulquat_cm(qr, qs[rot].T[:, None, :])
+        smat_c[:, :, rot] = _quat2mat_cm(w, x, y, z, np.empty((9, n, rot.size)))
+    site_xpos = np.ascontiguousarray(pos_c.transpose(1, 2, 0))
+    site_xmat = np.ascontiguousarray(smat_c.transpose(1, 2, 0)).reshape(n, ns, 3, 3)
+    return xmat, site_xpos, site_xmat
 
 
 def dense_layout(info: Any) -> list[tuple[str, int]]:
