@@ -169,7 +169,7 @@ def _warn_lock(lock: np.ndarray, seq: str) -> None:
             f"gimbal lock in {n} of {total} rotation(s) for seq={seq!r}: only the sum or "
             f"difference of the first and third angle is defined, so the third angle was set "
             f"to 0 (the angles still reproduce the rotation); pass return_lock=True to get "
-            f"the mask without this warning"), stacklevel=3)
+            f"the mask without this warning"), stacklevel=4)
 
 
 def euler_from_quat(q: Any, seq: str, *, intrinsic: bool, return_lock: bool = False
@@ -196,14 +196,7 @@ def euler_from_quat(q: Any, seq: str, *, intrinsic: bool, return_lock: bool = Fa
     GimbalLockWarning
         Once per call if any rotation is at gimbal lock (unless ``return_lock``).
     """
-    axes = _parse_seq(seq)
-    intrinsic = _check_intrinsic(intrinsic)
-    q = as_array(q, "q", (4,))
-    angles, lock = _decompose(q, axes, intrinsic)
-    if return_lock:
-        return angles, lock
-    _warn_lock(lock, seq)
-    return angles
+    return _euler(as_array(q, "q", (4,)), seq, intrinsic, return_lock)
 
 
 def euler_from_matrix(R: Any, seq: str, *, intrinsic: bool, return_lock: bool = False
@@ -228,9 +221,16 @@ def euler_from_matrix(R: Any, seq: str, *, intrinsic: bool, return_lock: bool = 
     GimbalLockWarning
         Once per call if any rotation is at gimbal lock (unless ``return_lock``).
     """
+    _parse_seq(seq)  # report a bad seq before validating R
+    return _euler(quat_from_matrix(R), seq, intrinsic, return_lock)
+
+
+def _euler(q: np.ndarray, seq: str, intrinsic: Any, return_lock: bool
+           ) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+    """Shared tail of the two decompositions: (angles[, lock]) with the warning policy."""
     axes = _parse_seq(seq)
     intrinsic = _check_intrinsic(intrinsic)
-    angles, lock = _decompose(quat_from_matrix(R), axes, intrinsic)
+    angles, lock = _decompose(q, axes, intrinsic)
     if return_lock:
         return angles, lock
     _warn_lock(lock, seq)

@@ -190,13 +190,7 @@ def quat_rotate(q_a_b: Any, v_b: Any) -> np.ndarray:
     -------
     v_a : (..., 3) array
     """
-    q = _as_unit_quat(q_a_b, "q")
-    v = as_array(v_b, "v", (3,))
-    broadcast_batch("q", q, 1, "v", v, 1)
-    w = q[..., 0:1]
-    u = q[..., 1:]
-    t = 2.0 * np.cross(u, v)
-    return v + w * t + np.cross(u, t)
+    return _rotate(q_a_b, v_b, conjugate=False)
 
 
 def quat_rotate_inverse(q_a_b: Any, v_a: Any) -> np.ndarray:
@@ -216,11 +210,16 @@ def quat_rotate_inverse(q_a_b: Any, v_a: Any) -> np.ndarray:
     -------
     v_b : (..., 3) array
     """
-    q = _as_unit_quat(q_a_b, "q")
-    v = as_array(v_a, "v", (3,))
+    return _rotate(q_a_b, v_a, conjugate=True)
+
+
+def _rotate(q: Any, v: Any, *, conjugate: bool) -> np.ndarray:
+    """``v + 2w (u × v) + 2u × (u × v)``: q ⊗ [0, v] ⊗ q* without forming products."""
+    q = _as_unit_quat(q, "q")
+    v = as_array(v, "v", (3,))
     broadcast_batch("q", q, 1, "v", v, 1)
     w = q[..., 0:1]
-    u = -q[..., 1:]
+    u = -q[..., 1:] if conjugate else q[..., 1:]
     t = 2.0 * np.cross(u, v)
     return v + w * t + np.cross(u, t)
 
