@@ -10,6 +10,7 @@
 - :mod:`~attitude_lab.flight.scenarios` — hover, attitude-step, yaw-spin, figure-eight, flip:
   the hook used by ``attitude-lab run quadrotor --scenario NAME``.
 
-Importing this package imports nothing heavy; MuJoCo is only touched through
-:mod:`attitude_lab.sim` (the actuator table is compiled from ``ModelInfo.xml``).
+Importing this package imports nothing heavy and no MuJoCo: everything it needs from the
+model (rotor sites, actuator gear, masses, sensors) comes from
+:class:`attitude_lab.sim.capture.ModelInfo`.
 """
