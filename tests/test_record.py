@@ -490,7 +490,7 @@ def test_default_output_goes_to_runs(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     assert main(["run", "--duration", "0.05"]) == 0
     out = capsys.readouterr().out
-    (f,) = (tmp_path / "runs").glob("free_body-*.rrd")
+    (f,) = (tmp_path / "runs").glob("quadrotor-*.rrd")      # the default demo: the flip
     assert f"recording saved to {Path('runs') / f.name}" in out
     assert read_recording(f).properties["status"] == "complete"
 
@@ -521,8 +521,8 @@ def test_viewer_options_need_a_display(monkeypatch, tmp_path, capsys):
 @pytest.mark.parametrize("sig,code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_interrupted_run_leaves_a_readable_recording(tmp_path, sig, code, capsys):
     path = tmp_path / "long.rrd"
-    proc = subprocess.Popen([sys.executable, "-m", "attitude_lab", "run", "--duration",
-                             "100000", "--save", str(path)], cwd=ROOT,
+    proc = subprocess.Popen([sys.executable, "-m", "attitude_lab", "run", "free_body",
+                             "--duration", "100000", "--save", str(path)], cwd=ROOT,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env={**os.environ, "PYTHONUNBUFFERED": "1"})
     try:
@@ -553,8 +553,8 @@ def test_killed_run_leaves_a_file_that_names_its_model(tmp_path, capsys):
     """SIGKILL: no footer, no final report; what reached the disk is still re-checkable
     (or, if the kill cut a record in half, a clear 'truncated' message)."""
     path = tmp_path / "killed.rrd"
-    proc = subprocess.Popen([sys.executable, "-m", "attitude_lab", "run", "--duration",
-                             "100000", "--save", str(path)], cwd=ROOT,
+    proc = subprocess.Popen([sys.executable, "-m", "attitude_lab", "run", "free_body",
+                             "--duration", "100000", "--save", str(path)], cwd=ROOT,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.monotonic() + 60
