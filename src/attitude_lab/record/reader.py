@@ -400,3 +400,60 @@ def _split_rows(p: dict[str, Any], k: int) -> tuple[dict[str, Any], dict[str, An
         head[f] = (vals[:cut], lens[:k])
         tail[f] = (vals[cut:], lens[k:])
     return head, tail
+
+
+def read_series(path: str | Path, entity: str) -> tuple[np.ndarray, np.ndarray]:
+    """One recorded time series (a ``Scalars`` entity), rows sorted by step.
+
+    Parameters
+    ----------
+    path : str or Path
+        An attitude-lab .rrd file.
+    entity : str
+        Entity path, e.g. ``/plots/flight/estimate/error_deg``
+        (:func:`attitude_lab.record.flight.series_entity`).
+
+    Returns
+    -------
+    steps : (m,) int64 array
+    values : (m, k) float64 array
+        As logged (float64, bit-exact); ``m = 0`` when the entity is not in the file.
+
+    Raises
+    ------
+    RecordingError
+        Unreadable file (as :func:`read_recording`), or rows of different widths.
+    """
+    path = Path(path)
+    _check_header(path)
+    reader, _ = _open_reader(path)
+    steps, values = [], []
+    try:
+        chunks = reader.stream().filter(content=entity, is_static=False).to_chunks()
+    except Exception as e:
+        raise _rerun_error(path, e) from None
+    comp = "Scalars:scalars"
+    for c in chunks:
+        if c.entity_path != entity:
+            continue
+        rb = c.to_record_batch()
+        if comp not in rb.schema.names:
+            continue
+        col = rb.column(comp)
+        offsets = np.asarray(col.offsets.to_numpy(zero_copy_only=False), dtype=np.int64)
+        widths = np.unique(np.diff(offsets))
+        if widths.size > 1:
+            raise RecordingError(f"{path}: {entity}: rows of different widths "
+                                 f"{widths.tolist()}")
+        k = int(widths[0]) if widths.size else 0
+        vals = col.flatten().to_numpy(zero_copy_only=False).astype(np.float64, copy=False)
+        steps.append(rb.column(sc.TIMELINE_STEP).to_numpy().astype(np.int64))
+        values.append(vals.reshape(-1, k) if k else vals.reshape(len(offsets) - 1, 0))
+    if not steps:
+        return np.zeros(0, dtype=np.int64), np.zeros((0, 0))
+    widths = {v.shape[1] for v in values}
+    if len(widths) > 1:
+        raise RecordingError(f"{path}: {entity}: chunks of different widths {sorted(widths)}")
+    st = np.concatenate(steps)
+    order = np.argsort(st, kind="stable")
+    return st[order], np.concatenate(values)[order]

@@ -156,6 +156,55 @@ def _geom_body(g: dict, info: Any) -> int:
     return int(b)
 
 
+def geom_archetypes(g: dict, color: list[int] | None = None, fill: Any = None
+                    ) -> list[Any] | None:
+    """Static rerun archetypes drawing one geom in its body's frame: its pose
+    (``Transform3D``) and its shape, or None for what is not drawn (hfield, sdf, a mesh
+    without vertices).
+
+    Parameters
+    ----------
+    g : dict
+        One entry of ``ModelInfo.geoms`` (type, size, pos, quat (w, x, y, z), rgba, ...).
+    color : [r, g, b, a] 0-255, optional
+        Instead of the geom's rgba.
+    fill : rr.components.FillMode, optional
+        Default solid.
+    """
+    pos = np.asarray(g.get("pos", np.zeros(3)), dtype=np.float64)
+    quat = np.asarray(g.get("quat", [1.0, 0.0, 0.0, 0.0]), dtype=np.float64)
+    size = np.asarray(g.get("size", np.zeros(3)), dtype=np.float64).reshape(-1)
+    size = np.concatenate([size, np.zeros(max(0, 3 - size.size))])
+    colors = [color if color is not None else _rgba8(g.get("rgba", [0.7, 0.7, 0.7, 1.0]))]
+    kind = _geom_type(g.get("type", 6))
+    solid = rr.components.FillMode.Solid if fill is None else fill
+    shape: Any
+    if kind == "box":
+        shape = rr.Boxes3D(half_sizes=[size[:3]], colors=colors, fill_mode=solid)
+    elif kind == "sphere":
+        shape = rr.Ellipsoids3D(half_sizes=[[size[0]] * 3], colors=colors, fill_mode=solid)
+    elif kind == "ellipsoid":
+        shape = rr.Ellipsoids3D(half_sizes=[size[:3]], colors=colors, fill_mode=solid)
+    elif kind == "capsule":
+        shape = rr.Capsules3D(lengths=[2 * size[1]], radii=[size[0]],
+                              translations=[[0.0, 0.0, -size[1]]], colors=colors,
+                              fill_mode=solid)
+    elif kind == "cylinder":
+        shape = rr.Cylinders3D(lengths=[2 * size[1]], radii=[size[0]], colors=colors,
+                               fill_mode=solid)
+    elif kind == "plane":
+        hx = size[0] if size[0] > 0 else 5.0
+        hy = size[1] if size[1] > 0 else 5.0
+        shape = rr.Boxes3D(half_sizes=[[hx, hy, 0.0]], colors=colors, fill_mode=solid)
+    elif kind == "mesh" and "vertices" in g and "faces" in g:
+        shape = rr.Mesh3D(vertex_positions=np.asarray(g["vertices"], np.float32),
+                          triangle_indices=np.asarray(g["faces"], np.uint32),
+                          albedo_factor=colors[0])
+    else:
+        return None
+    return [rr.Transform3D(translation=pos, quaternion=al.quat_wxyz_to_xyzw(quat)), shape]
+
+
 class _Packed:
     """A chunk's data copied into the recorder's own arrays (views by field name)."""
 
@@ -166,6 +215,7 @@ class _Packed:
         self.xmat = xmat                       # (n, nbody, 3, 3), a copy
         self.site_xpos = self.site_xmat = np.zeros(0)   # copies, set by the packer
         self.checksum = np.zeros(0, dtype=np.uint64)    # set on the worker
+        self.flight: dict[str, np.ndarray] = {}         # flight series rows, if any
         n = step.shape[0]
         cols: dict[str, np.ndarray] = {}
         c = 0
@@ -212,17 +262,24 @@ class RerunSink:
         Also stream to the viewer or proxy at this ``rerun+http://.../proxy`` URL.
     description : str, optional
         Where the stream goes, for the messages of ``finish``/``abort``.
+    scenario_run : ScenarioRun, optional
+        A flight scenario flown in this run (a sink listed before this one): its per-step
+        series, the estimated attitude (a ghost beside the true body) and the set-points are
+        recorded too (:mod:`attitude_lab.record.flight`). Also accepted as
+        ``meta["scenario_run"]`` (what ``attitude-lab run`` passes); it is not stored in the
+        properties' ``meta``.
     """
 
     def __init__(self, info: Any, meta: dict[str, Any], *, save: Path | None = None,
                  grpc_url: str | None = None, description: str | None = None,
-                 background: bool = True) -> None:
+                 background: bool = True, scenario_run: Any | None = None) -> None:
         from attitude_lab.record.blueprint import default_blueprint
 
         if save is None and grpc_url is None:
             raise ValueError("RerunSink needs a file to save to or a viewer URL")
         self.info = info
         self.meta = dict(meta)
+        scenario_run = self.meta.pop("scenario_run", None) or scenario_run
         self.path = Path(save) if save is not None else None
         self.grpc_url = grpc_url
         self.description = description
@@ -240,6 +297,9 @@ class RerunSink:
         self._path_last: dict[int, np.ndarray] = {}
         self._created = _dt.datetime.now(_dt.UTC)
         self._prepare_model()
+        from attitude_lab.record.flight import FlightRecorder
+
+        self.flight = FlightRecorder(scenario_run, self) if scenario_run is not None else None
 
         self.rec = rr.RecordingStream(sc.APPLICATION_ID, recording_id=str(uuid.uuid4()))
         sinks: list[Any] = []
@@ -326,6 +386,8 @@ class RerunSink:
                                                 radii=rr.Radius.ui_points(2.0)),
                     static=True)
         self._log_series_names()
+        if self.flight is not None:
+            self.flight.log_static(rec)
         rec.log(sc.MODEL, rr.AnyValues(**{sc.INFO_JSON: sc.model_info_to_json(info),
                                          "format": sc.RECORDING_FORMAT}), static=True)
         rec.log(sc.MODEL_XML, rr.TextDocument(info.xml or "", media_type="text/plain"),
@@ -338,41 +400,11 @@ class RerunSink:
             b = _geom_body(g, info)
             gname = g.get("name") or f"geom{i}"
             path = f"{self.body_paths[b]}/geoms/{escape(gname)}"
-            pos = np.asarray(g.get("pos", np.zeros(3)), dtype=np.float64)
-            quat = np.asarray(g.get("quat", [1.0, 0.0, 0.0, 0.0]), dtype=np.float64)
-            size = np.asarray(g.get("size", np.zeros(3)), dtype=np.float64).reshape(-1)
-            size = np.concatenate([size, np.zeros(max(0, 3 - size.size))])
-            color = [_rgba8(g.get("rgba", [0.7, 0.7, 0.7, 1.0]))]
-            kind = _geom_type(g.get("type", 6))
-            solid = rr.components.FillMode.Solid
-            shape: Any
-            if kind == "box":
-                shape = rr.Boxes3D(half_sizes=[size[:3]], colors=color, fill_mode=solid)
-            elif kind == "sphere":
-                shape = rr.Ellipsoids3D(half_sizes=[[size[0]] * 3], colors=color,
-                                        fill_mode=solid)
-            elif kind == "ellipsoid":
-                shape = rr.Ellipsoids3D(half_sizes=[size[:3]], colors=color, fill_mode=solid)
-            elif kind == "capsule":
-                shape = rr.Capsules3D(lengths=[2 * size[1]], radii=[size[0]],
-                                      translations=[[0.0, 0.0, -size[1]]], colors=color,
-                                      fill_mode=solid)
-            elif kind == "cylinder":
-                shape = rr.Cylinders3D(lengths=[2 * size[1]], radii=[size[0]], colors=color,
-                                       fill_mode=solid)
-            elif kind == "plane":
-                hx = size[0] if size[0] > 0 else 5.0
-                hy = size[1] if size[1] > 0 else 5.0
-                shape = rr.Boxes3D(half_sizes=[[hx, hy, 0.0]], colors=color, fill_mode=solid)
-            elif kind == "mesh" and "vertices" in g and "faces" in g:
-                shape = rr.Mesh3D(vertex_positions=np.asarray(g["vertices"], np.float32),
-                                  triangle_indices=np.asarray(g["faces"], np.uint32),
-                                  albedo_factor=color[0])
-            else:
+            drawn = geom_archetypes(g)
+            if drawn is None:
                 continue   # hfield, sdf, mesh without vertices: not drawn
-            rec.log(path, rr.Transform3D(translation=pos,
-                                         quaternion=al.quat_wxyz_to_xyzw(quat)), static=True)
-            rec.log(path, shape, static=True)
+            for a in drawn:
+                rec.log(path, a, static=True)
 
     def _log_series_names(self) -> None:
         """Static series names; one entity per plot (one row per step for all its series)."""
@@ -437,6 +469,8 @@ class RerunSink:
             "steps_recorded": int(self._steps),
             "report": json.dumps(report.to_dict()) if report is not None else "",
         }
+        if self.flight is not None:
+            props.update(self.flight.properties())
         return props
 
     def _send_properties(self, status: str, report: Report | None = None,
@@ -458,6 +492,8 @@ class RerunSink:
         if len(chunk) == 0:
             return
         packed = self._pack(chunk)
+        if self.flight is not None:
+            packed.flight = self.flight.copy(chunk)
         self._wait()
         if self._pool is None:
             self._process(packed, checks)
@@ -538,6 +574,8 @@ class RerunSink:
         self._send_plots(p, checks, idx)
         self._send_paths(p, p.step, p.time)
         self._send_events(p, checks, p.step, p.time)
+        if self.flight is not None:
+            self.flight.send(self.rec, p.flight, p.xpos, idx)
 
     def _send_raw(self, p: _Packed, idx: list[rr.TimeColumn]) -> None:
         n = len(p)

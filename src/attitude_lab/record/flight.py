@@ -1,0 +1,178 @@
+"""Flight scenarios in a recording: the estimator's and controller's per-step series.
+
+A flight scenario (:class:`attitude_lab.flight.scenarios.ScenarioRun`) is a sink listed
+BEFORE the recorder; its policy fills ``run.series`` (``{name: (n_steps, k) array}``, row =
+step) while the chunk is simulated. The recorder (:class:`~attitude_lab.record.sink.
+RerunSink`, given the run as ``meta["scenario_run"]``) copies the rows of every chunk and
+logs, with one ``send_columns`` call per entity:
+
+- ``/plots/flight/<name>``: every series, float64 Scalars (bit-exact), named per component
+  (``estimate/q_world_body`` -> ``qw qx qy qz``; ``estimate/error_deg`` is the angle between
+  the estimated and MuJoCo's true attitude, degrees);
+- ``/world/flight/estimate``: the estimated attitude as a ghost of the vehicle (its geoms as
+  wireframes, and its axes), placed beside the true body (:data:`GHOST_OFFSET` body sizes
+  along world +y) at the true position, so the two can be compared in the 3D view;
+- ``/world/flight/setpoint``: the attitude set-point as a set of axes on the true body.
+
+Quaternions are converted to rerun's (x, y, z, w) order here (with
+:func:`attitude_lab.quat_wxyz_to_xyzw`) and nowhere else in this module.
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+import numpy as np
+import rerun as rr
+
+import attitude_lab as al
+from attitude_lab.record import schema as sc
+
+FLIGHT_PLOTS = f"{sc.PLOTS}/flight"
+FLIGHT_3D = f"{sc.WORLD}/flight"
+ESTIMATE_GHOST = f"{FLIGHT_3D}/estimate"
+SETPOINT_AXES = f"{FLIGHT_3D}/setpoint"
+#: The ghost sits this many axis lengths of the vehicle to the side (+y world).
+GHOST_OFFSET = 1.5
+ESTIMATE_KEY = "estimate/q_world_body"
+SETPOINT_KEY = "setpoint/q_world_body"
+ERROR_KEY = "estimate/error_deg"
+GHOST_COLOR = [80, 160, 255, 160]
+SETPOINT_COLOR = [250, 200, 40, 255]
+
+
+def series_labels(name: str, width: int) -> list[str]:
+    """Readable names of a series' components (used as rerun series names).
+
+    ``.../q_*`` (4) -> qw, qx, qy, qz; Euler series (3) -> yaw, pitch, roll; other 3-vectors
+    -> x, y, z; a scalar series -> its last path part.
+    """
+    last = name.rsplit("/", 1)[-1]
+    if width == 4 and last.startswith("q"):
+        comps = ["qw", "qx", "qy", "qz"]
+    elif width == 3 and name.startswith("euler/"):
+        comps = ["yaw", "pitch", "roll"]
+    elif width == 3:
+        comps = ["x", "y", "z"]
+    elif width == 1:
+        return [name]
+    else:
+        comps = [str(i) for i in range(width)]
+    return [f"{name} {c}" for c in comps]
+
+
+def series_entity(name: str) -> str:
+    """Entity path of a flight series, e.g. ``/plots/flight/estimate/error_deg``."""
+    return f"{FLIGHT_PLOTS}/" + "/".join(rr.escape_entity_path_part(p)
+                                          for p in name.split("/"))
+
+
+class FlightRecorder:
+    """Copies a scenario run's series per chunk and logs them (used by RerunSink).
+
+    Parameters
+    ----------
+    run : ScenarioRun
+        Has ``series`` (dict of (n, k) arrays indexed by step), ``root`` (the vehicle's body
+        index) and ``config`` (dict).
+    sink : RerunSink
+        The recorder (its model info, body paths, geom drawing).
+    """
+
+    def __init__(self, run: Any, sink: Any) -> None:
+        self.run = run
+        self.sink = sink
+        self.names = list(run.series)
+        self.widths = {k: int(np.asarray(v).shape[1]) for k, v in run.series.items()}
+        self.root = int(getattr(run, "root", sink.free_bodies[0][0] if sink.free_bodies
+                                else 1))
+        length = sink._axis_length(self.root)
+        self.offset = np.array([0.0, GHOST_OFFSET * length, 0.0])
+        self.axis_length = length
+
+    # --- static ---------------------------------------------------------------------------
+    def log_static(self, rec: rr.RecordingStream) -> None:
+        """Series names, the ghost's geoms and axes."""
+        from attitude_lab.record.sink import _geom_body, geom_archetypes
+
+        for k in self.names:
+            rec.log(series_entity(k), rr.SeriesLines(names=series_labels(k, self.widths[k])),
+                    static=True)
+        info = self.sink.info
+        if ESTIMATE_KEY in self.widths:
+            rec.log(ESTIMATE_GHOST, rr.TransformAxes3D(self.axis_length), static=True)
+            for i, g in enumerate(info.geoms):
+                if _geom_body(g, info) != self.root:
+                    continue
+                drawn = geom_archetypes(g, color=GHOST_COLOR,
+                                        fill=rr.components.FillMode.MajorWireframe)
+                if drawn is None:
+                    continue
+                gname = g.get("name") or f"geom{i}"
+                for a in drawn:
+                    rec.log(f"{ESTIMATE_GHOST}/geoms/{rr.escape_entity_path_part(gname)}", a,
+                            static=True)
+        if SETPOINT_KEY in self.widths:
+            rec.log(SETPOINT_AXES, rr.TransformAxes3D(1.3 * self.axis_length), static=True)
+            rec.log(SETPOINT_AXES, rr.Points3D([[0.0, 0.0, 0.0]], colors=[SETPOINT_COLOR],
+                                               radii=rr.Radius.ui_points(4.0)), static=True)
+
+    def properties(self) -> dict[str, Any]:
+        """Recording properties describing the flight (JSON strings)."""
+        cfg = getattr(self.run, "config", {}) or {}
+        return {"flight_config": json.dumps(cfg, default=str),
+                "flight_series": json.dumps(self.widths)}
+
+    # --- per chunk ------------------------------------------------------------------------
+    def copy(self, chunk: Any) -> dict[str, np.ndarray]:
+        """(caller's thread) the rows of ``chunk.step`` of every series, copied."""
+        st = np.asarray(chunk.step, dtype=np.int64)
+        series = self.run.series       # re-read: the run may have grown its buffers
+        out: dict[str, np.ndarray] = {}
+        lo, hi = int(st[0]), int(st[-1]) + 1
+        contiguous = hi - lo == st.size
+        for k in self.names:
+            a = series[k]
+            if hi > a.shape[0]:                       # rows the run never wrote: NaN
+                rows = np.full((st.size, self.widths[k]), np.nan)
+                ok = st < a.shape[0]
+                rows[ok] = a[st[ok]]
+            else:
+                rows = np.array(a[lo:hi] if contiguous else a[st], dtype=np.float64)
+            out[k] = rows
+        return out
+
+    def send(self, rec: rr.RecordingStream, rows: dict[str, np.ndarray], xpos: np.ndarray,
+             idx: list[rr.TimeColumn]) -> None:
+        """(worker thread) the series, the estimate ghost and the set-point axes.
+
+        Parameters
+        ----------
+        rows : dict
+            From :meth:`copy`.
+        xpos : (n, nbody, 3) array
+            MuJoCo's body positions (the ghost is drawn at the true position).
+        """
+        from attitude_lab.record.sink import _fsl32, _scalars
+
+        for k in self.names:
+            rec.send_columns(series_entity(k), indexes=idx, columns=_scalars(rows[k]),
+                             strict=True)
+        p_true = xpos[:, self.root]
+        t_desc = rr.Transform3D.descriptor_translation()
+        q_desc = rr.Transform3D.descriptor_quaternion()
+        for path, key, off in ((ESTIMATE_GHOST, ESTIMATE_KEY, self.offset),
+                               (SETPOINT_AXES, SETPOINT_KEY, None)):
+            if key not in rows:
+                continue
+            q = rows[key]
+            ok = np.all(np.isfinite(q), axis=1)
+            if not ok.all():    # rows the policy has not written (never in a normal run)
+                q = np.where(ok[:, None], q, np.array([1.0, 0.0, 0.0, 0.0]))
+            q = al.quat_normalize(q)
+            p = p_true + off if off is not None else p_true
+            cols = [rr.ComponentColumn(t_desc, rr.AnyBatchValue(t_desc, _fsl32(p, 3))),
+                    rr.ComponentColumn(q_desc, rr.AnyBatchValue(
+                        q_desc, _fsl32(al.quat_wxyz_to_xyzw(q), 4)))]
+            rec.send_columns(path, indexes=idx, columns=cols, strict=True)
