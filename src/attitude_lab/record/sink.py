@@ -705,8 +705,17 @@ class RerunSink:
             starts = np.concatenate([prev[None], pts[:-1]])
             segs = np.stack([starts, pts], axis=1).astype(np.float32)   # (m, 2, 3)
             self._path_last[b] = pts[-1]
+            # one 2-point strip per row, built directly (LineStrips3D.columns converts
+            # strip by strip, ~10x slower)
+            vec3 = _fsl32(segs.reshape(-1, 3), 3)
+            strips = pa.ListArray.from_arrays(
+                pa.array(np.arange(0, 2 * len(rows) + 1, 2, dtype=np.int32)), vec3,
+                type=pa.list_(pa.field("item", vec3.type, nullable=False)))
+            desc = rr.LineStrips3D.descriptor_strips()
             self.rec.send_columns(f"{sc.PATHS}/{self.body_label[b]}", indexes=idx,
-                                  columns=rr.LineStrips3D.columns(strips=segs), strict=True)
+                                  columns=[rr.ComponentColumn(desc, rr.AnyBatchValue(desc,
+                                                                                     strips))],
+                                  strict=True)
 
     def _send_events(self, chunk: Any, checks: list[ChunkCheck], step: np.ndarray,
                      time: np.ndarray) -> None:
