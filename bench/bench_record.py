@@ -8,9 +8,15 @@ i.e. ratio <= 1.25) and the file size per 1,000 steps.
 
 Usage: ``python bench/bench_record.py [--steps N] [--repeat R] [--no-background]``
 
-Where the time goes (free body, 100,000 steps, measured with process CPU time here): the
-recorder's NumPy work ~0.1-0.2 s, rerun encoding/writing the ~55 MB ~0.25 s; the checked
-run itself is ~0.25-0.5 s on 2 cores, so the 25% target is not met on this machine.
+Where the time goes (see the ``attitude_lab.record.sink`` docstring for the per-component
+numbers): the checked run alone already keeps both cores busy (simulation thread + checking
+thread, ~0.23 s / ~0.45 s for 100,000 steps of the free body / quadrotor), so every CPU
+second the recorder spends adds at least half a second of wall time. The recorder spends
+~0.5 / ~0.85 s of CPU: ~0.3 / 0.5 s of NumPy (rebuild verification of xmat/site poses,
+Euler angles, copies, poses) and ~0.15-0.3 s inside rerun (~20 ms per 100,000 rows per
+entity). Measured here, December 2026: ratio ~2.6 (free body) and ~2.2-2.3 (quadrotor),
+547 kB and 957 kB per 1,000 steps; the 25% target is NOT met on this machine — even logging
+only the body transforms (no plots, no float64 data) measured 1.47x.
 """
 
 from __future__ import annotations

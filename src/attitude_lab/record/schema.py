@@ -21,6 +21,13 @@ Layout of a recording (entity paths)::
     /plots/conservation/<check>     energy / angular-momentum drift (linear) with tolerance
     /plots/controls                 ctrl
     /plots/sensors/<sensor>         sensordata slices
+    /plots/flight/<series>          flight scenarios only: the estimator's and controller's
+                                    per-step series (estimate/q_world_body, estimate/error_deg,
+                                    setpoint/q_world_body, control/thrust_N, ...), float64
+    /world/flight/estimate          flight scenarios only: the estimated attitude as a ghost
+                                    of the vehicle (wireframe geoms, axes) beside it
+    /world/flight/setpoint          flight scenarios only: the attitude set-point (axes) on
+                                    the vehicle (see :mod:`attitude_lab.record.flight`)
     /events                         TextLog: gimbal lock entered/left, check failures, abort
     /model                          static: ModelInfo as JSON (``ModelInfo:info_json``)
     /model/mjcf                     static TextDocument: the model's XML

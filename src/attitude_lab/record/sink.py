@@ -9,9 +9,17 @@ on; at most one chunk is in flight, so memory stays bounded on long runs (peak R
 for 50,000 and for 400,000 steps alike). The layout of the recording is documented in
 :mod:`attitude_lab.record.schema`.
 
-Cost: what dominates is rerun encoding and writing the bytes (~0.8 kB per step for the free
-body, ~1.1 kB for the quadrotor, about half of it the bit-exact float64 MuJoCo data);
-``bench/bench_record.py`` measures it against a checked run without recording.
+Cost (``bench/bench_record.py``; free body / quadrotor, 100,000 steps, on the 2-core
+machine of December 2026): recording adds ~0.5 / ~0.85 s of CPU to a checked run that itself
+takes ~0.23 / ~0.45 s of wall time on both cores, so it runs ~2.5x / ~2.2x as long. Per
+100,000 steps (CPU, measured with ``background=False``): rebuilding xmat and the site poses
+to find the rows that must be stored (:func:`~attitude_lab.record.schema.predict_kinematics`
++ comparison + checksum) 0.12 / 0.19 s; the plots 0.06 / 0.11 s (ZYX Euler 0.02 / 0.06 s);
+copying the chunk 0.03 / 0.06 s; poses 0.01 / 0.07 s; check errors, raw data, paths and
+events 0.06 s; rerun's own threads (chunk building, encoding, LZ4, writing 55 / 96 MB)
+0.14-0.2 / 0.3 s — about 20 ms per 100,000 rows per entity, whatever its width, so the
+number of per-step entities (8 / 12) matters more than bytes. Storing xmat and the site
+poses instead of rebuilding them was measured as no faster (rerun encodes ~2x the bytes).
 
 Quaternions: the project's (w, x, y, z) are converted to rerun's (x, y, z, w) here, with
 :func:`attitude_lab.quat_wxyz_to_xyzw`, and nowhere else.
