@@ -630,3 +630,35 @@ def test_validate_several_models_to_one_save_keeps_each(tmp_path, capsys):
     capsys.readouterr()
     for f in files:
         assert main(["inspect", str(f)]) == 0
+
+
+# ------------------------------------------------------------------ derived series sharing
+def test_euler_angles_from_the_checks_are_reused(tmp_path):
+    """A check that hands ``values["euler_zyx"]`` to the recorder spares it the second
+    computation: what it hands over is what gets plotted; without it the recorder computes
+    ``euler_from_quat`` itself."""
+    import attitude_lab as al
+    from attitude_lab.checks.suite import run_all
+    from attitude_lab.record.reader import read_series
+
+    sim = _sim("free_body", "spin_intermediate", chunk_size=100)
+    chunks = [copy_chunk(c) for c in sim.run(200)]
+    recorded = {}
+    for shared in (False, True):
+        path = tmp_path / f"shared{shared}.rrd"
+        sink = RerunSink(sim.info, {}, save=path)
+        context: dict = {}
+        for c in chunks:
+            checks = run_all(sim.info, c, context=context)
+            if shared:
+                marker = np.full((len(c), sim.info.nbody, 3), 7.0)
+                marker[:, :, 0] = c.step[:, None]       # recognisable, not Euler angles
+                checks[0].values = {"euler_zyx": marker}
+            sink.add(c, checks)
+        sink.finish(Report(sim.info.name, 200, []))
+        recorded[shared] = read_series(path, f"{sc.PLOTS}/attitude/euler_zyx")[1]
+    xq = np.concatenate([c.xquat for c in chunks])[:, 1]
+    want, _ = al.euler_from_quat(xq, "zyx", intrinsic=True, return_lock=True)
+    assert np.array_equal(recorded[False], want)
+    assert np.array_equal(recorded[True][:, 0], np.arange(200))
+    assert (recorded[True][:, 1:] == 7).all()

@@ -213,6 +213,23 @@ def geom_archetypes(g: dict, color: list[int] | None = None, fill: Any = None
     return [rr.Transform3D(translation=pos, quaternion=al.quat_wxyz_to_xyzw(quat)), shape]
 
 
+def _shared_euler(checks: list[ChunkCheck], n: int, nbody: int) -> np.ndarray | None:
+    """The ZYX Euler angles of every body if a check already computed them.
+
+    A check may hand derived per-step values to the recorder as ``check.values`` (a dict);
+    ``values["euler_zyx"]`` must be ``al.euler_from_quat(xquat, "zyx", intrinsic=True)``
+    of the chunk's ``xquat``, shape (n, nbody, 3) (yaw, pitch, roll), so that the recorder
+    does not compute them a second time. None when no check provides them.
+    """
+    for c in checks:
+        e = (getattr(c, "values", None) or {}).get("euler_zyx")
+        if e is not None:
+            e = np.asarray(e, dtype=np.float64)
+            if e.shape == (n, nbody, 3):
+                return e
+    return None
+
+
 class _Packed:
     """A chunk's data copied into the recorder's own arrays (views by field name)."""
 
@@ -636,8 +653,13 @@ class RerunSink:
                              strict=True)
 
         if self.plot_bodies:
-            q = np.asarray(chunk.xquat, dtype=np.float64)[:, np.asarray(self.plot_bodies)]
-            euler, _ = al.euler_from_quat(q, "zyx", intrinsic=True, return_lock=True)
+            pb = np.asarray(self.plot_bodies)
+            q = np.asarray(chunk.xquat, dtype=np.float64)[:, pb]
+            euler = _shared_euler(checks, len(chunk), self.info.nbody)
+            if euler is not None:
+                euler = euler[:, pb]
+            else:
+                euler, _ = al.euler_from_quat(q, "zyx", intrinsic=True, return_lock=True)
             send(f"{sc.PLOTS}/attitude/quat", q)
             send(f"{sc.PLOTS}/attitude/euler_zyx", euler)
         qvel = np.asarray(chunk.qvel, dtype=np.float64)
