@@ -651,7 +651,7 @@ def test_euler_angles_from_the_checks_are_reused(tmp_path):
         for c in chunks:
             checks = run_all(sim.info, c, context=context)
             if shared:
-                marker = np.full((len(c), sim.info.nbody, 3), 7.0)
+                marker = np.full((len(c), sim.info.nbody - 1, 3), 7.0)   # bodies 1..
                 marker[:, :, 0] = c.step[:, None]       # recognisable, not Euler angles
                 checks[0].values = {"euler_zyx": marker}
             sink.add(c, checks)

@@ -214,18 +214,19 @@ def geom_archetypes(g: dict, color: list[int] | None = None, fill: Any = None
 
 
 def _shared_euler(checks: list[ChunkCheck], n: int, nbody: int) -> np.ndarray | None:
-    """The ZYX Euler angles of every body if a check already computed them.
+    """The ZYX Euler angles of bodies 1..nbody-1 if a check already computed them.
 
     A check may hand derived per-step values to the recorder as ``check.values`` (a dict);
-    ``values["euler_zyx"]`` must be ``al.euler_from_quat(xquat, "zyx", intrinsic=True)``
-    of the chunk's ``xquat``, shape (n, nbody, 3) (yaw, pitch, roll), so that the recorder
-    does not compute them a second time. None when no check provides them.
+    ``values["euler_zyx"]`` must be ``al.euler_from_quat(chunk.xquat[:, 1:], "zyx",
+    intrinsic=True)``, shape (n, nbody - 1, 3) (yaw, pitch, roll) — what the Euler
+    round-trip check computes anyway — so that the recorder does not compute them a second
+    time. None when no check provides them.
     """
     for c in checks:
         e = (getattr(c, "values", None) or {}).get("euler_zyx")
         if e is not None:
             e = np.asarray(e, dtype=np.float64)
-            if e.shape == (n, nbody, 3):
+            if e.shape == (n, nbody - 1, 3):
                 return e
     return None
 
@@ -657,7 +658,7 @@ class RerunSink:
             q = np.asarray(chunk.xquat, dtype=np.float64)[:, pb]
             euler = _shared_euler(checks, len(chunk), self.info.nbody)
             if euler is not None:
-                euler = euler[:, pb]
+                euler = euler[:, pb - 1]         # plotted bodies are never the world
             else:
                 euler, _ = al.euler_from_quat(q, "zyx", intrinsic=True, return_lock=True)
             send(f"{sc.PLOTS}/attitude/quat", q)
