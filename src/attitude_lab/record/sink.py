@@ -134,8 +134,11 @@ def _bits(a: np.ndarray) -> np.ndarray:
 
 def _rows_differ(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """(n,) bool: rows of two (n, ...) float64 arrays that differ in any bit."""
-    d = _bits(a) != _bits(b)
-    return np.any(d, axis=tuple(range(1, d.ndim))) if d.ndim > 1 else d
+    ba, bb = _bits(a), _bits(b)
+    if np.array_equal(ba, bb):            # the usual case, ~2x cheaper than the row test
+        return np.zeros(ba.shape[0], dtype=bool)
+    d = ba != bb
+    return d.reshape(d.shape[0], -1).any(axis=1) if d.ndim > 1 else d
 
 
 def _rgba8(rgba: Any) -> list[int]:
