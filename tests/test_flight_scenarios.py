@@ -31,6 +31,12 @@ def test_registry_and_unknown_names():
         get_scenario("loop-the-loop")
 
 
+def test_a_scenario_refuses_a_flight_too_long_to_keep_in_memory():
+    spec = get_scenario("hover")
+    with pytest.raises(UsageError, match="at most 600 s"):
+        spec.start(None, seed=0, duration=1e5)
+
+
 def test_options_and_their_validation():
     p = argparse.ArgumentParser()
     add_arguments(p)

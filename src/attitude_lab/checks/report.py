@@ -43,6 +43,9 @@ class ChunkCheck:
     step_flags : dict[str, (n,) bool array]
         Per-step flags for events, e.g. ``{"gimbal_lock": mask}``; the recorder turns their
         rising/falling edges into text-log events.
+    values : dict[str, array]
+        Intermediate results worth reusing, so the recorder need not compute them again,
+        e.g. ``{"euler_zyx": (n, nbody - 1, 3) angles}`` of every moving body.
     """
 
     name: str
@@ -55,6 +58,7 @@ class ChunkCheck:
     counted: dict[str, int] = field(default_factory=dict)
     informational: bool = False
     step_flags: dict[str, np.ndarray] = field(default_factory=dict)
+    values: dict[str, np.ndarray] = field(default_factory=dict)
 
 
 @dataclass

@@ -227,6 +227,8 @@ def _simulate(args: argparse.Namespace, model_arg: str, *, keyframe: str | None,
         sinks.append(scenario_run)
     meta = run_info(sim)
     meta.update(duration_s=duration, n_steps=n, command=args.command)
+    if scenario is not None:
+        meta["scenario_run"] = scenario_run   # the recorder logs its series and the estimate
     sink = open_sink(args, sim.info, meta)
     if sink is not None:
         sinks.append(sink)

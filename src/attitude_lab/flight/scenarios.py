@@ -68,6 +68,8 @@ from attitude_lab.flight.quatops import get_ops
 from attitude_lab.sim.capture import Chunk, ModelInfo
 
 DEFAULT_SCENARIO = "flip"
+#: Longest flight a scenario accepts, seconds (~350 bytes of series per 2 ms step: ~100 MB).
+MAX_SCENARIO_DURATION = 600.0
 AIDING = ("none", "velocity")
 
 # Reference table columns (one row per step).
@@ -306,7 +308,15 @@ class ScenarioSpec:
         duration : float, optional
             Seconds to size the series for, if the run is not ``self.duration`` long (the
             reference holds its last row afterwards; the series grow on demand).
+            At most ``MAX_SCENARIO_DURATION``: the metrics need every step's series, so
+            memory grows with the flight (~350 bytes per step).
         """
+        if duration is not None and duration > MAX_SCENARIO_DURATION:
+            raise UsageError(
+                f"--duration {duration:g} s is too long for the {self.name!r} scenario (at "
+                f"most {MAX_SCENARIO_DURATION:g} s: its metrics keep every step's series in "
+                f"memory); for a long run of the model itself use `attitude-lab run "
+                f"{self.model}` without --scenario")
         return ScenarioRun(self, info, seed=seed, args=args, duration=duration)
 
 
