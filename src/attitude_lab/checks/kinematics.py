@@ -24,6 +24,8 @@ so a test can replace one function and watch the checks catch it.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import numpy as np
 
 import attitude_lab as al
@@ -142,20 +144,33 @@ def site_poses(info: ModelInfo, p_world_body: np.ndarray,
         MuJoCo ``site_xmat`` (columns = site axes in world coordinates).
     """
     n = p_world_body.shape[0]
-    ns = info.nsite
-    p_out = np.empty((n, ns, 3))
-    R_out = np.empty((n, ns, 3, 3))
-    if ns == 0:
-        return p_out, R_out
+    p_out = np.empty((n, info.nsite, 3))
+    R_out = np.empty((n, info.nsite, 3, 3))
+    for s, p_world_site, R_world_site in _each_site_pose(info, p_world_body, q_world_body):
+        R_out[:, s] = R_world_site
+        p_out[:, s] = p_world_site
+    return p_out, R_out
+
+
+def _each_site_pose(info: ModelInfo, p_world_body: np.ndarray, q_world_body: np.ndarray
+                    ) -> Iterator[tuple[int, np.ndarray, np.ndarray]]:
+    """``(s, p_world_site (n, 3), R_world_site (n, 3, 3))`` per site, fresh arrays.
+
+    ``R_world_body`` is built once per body carrying sites, then each site costs two
+    ``(n·3, 3)`` matrix products over all steps at once.
+    """
+    n = p_world_body.shape[0]
+    if info.nsite == 0:
+        return
     bid = np.asarray(info.site_bodyid, dtype=np.int64)
     R_body_site = al.matrix_from_quat(info.site_quat)            # (nsite, 3, 3)
     for b in np.unique(bid):
         R_world_body = al.matrix_from_quat(q_world_body[:, b]).reshape(n * 3, 3)
         p_world_body_b = p_world_body[:, b]
         for s in np.flatnonzero(bid == b):
-            R_out[:, s] = (R_world_body @ R_body_site[s]).reshape(n, 3, 3)
-            p_out[:, s] = (R_world_body @ info.site_pos[s]).reshape(n, 3) + p_world_body_b
-    return p_out, R_out
+            p = (R_world_body @ info.site_pos[s]).reshape(n, 3)
+            p += p_world_body_b
+            yield int(s), p, (R_world_body @ R_body_site[s]).reshape(n, 3, 3)
 
 
 def site_errors(info: ModelInfo, p_world_body: np.ndarray, q_world_body: np.ndarray,
@@ -181,11 +196,14 @@ def site_errors(info: ModelInfo, p_world_body: np.ndarray, q_world_body: np.ndar
         Frobenius norm of ``R_world_site - site_xmat``.
     """
     n = p_world_body.shape[0]
-    ns = info.nsite
-    pos_err = np.empty((n, ns))
-    rot_err = np.empty((n, ns))
-    if ns == 0:
-        return pos_err, rot_err
+    pos_err = np.empty((n, info.nsite))
+    rot_err = np.empty((n, info.nsite))
+    for s, dp, dR in _each_site_pose(info, p_world_body, q_world_body):
+        dR -= site_xmat[:, s]
+        rot_err[:, s] = np.sqrt(np.einsum("kij,kij->k", dR, dR))
+        dp -= site_xpos[:, s]
+        pos_err[:, s] = np.sqrt(np.einsum("ki,ki->k", dp, dp))
+    return pos_err, rot_err
     bid = np.asarray(info.site_bodyid, dtype=np.int64)
     R_body_site = al.matrix_from_quat(info.site_quat)            # (nsite, 3, 3)
     for b in np.unique(bid):
