@@ -197,6 +197,11 @@ def snapshot(path: str | os.PathLike, out: str | os.PathLike, *, step: int | Non
         raise RecordingError(f"cannot write {out}: directory {out.parent} does not exist")
     os.environ.setdefault("WGPU_BACKEND", "vulkan")
     os.environ.setdefault("RUST_LOG", "error")   # no log toasts over the views
+    if not os.environ.get("XDG_RUNTIME_DIR"):
+        # the viewer complains twice on stderr without one (headless boxes, CI, cron)
+        import tempfile
+
+        os.environ["XDG_RUNTIME_DIR"] = tempfile.mkdtemp(prefix="attitude-lab-xdg-")
     port = _free_port()
     try:
         client = ViewerClient.spawn(headless=True, port=port, hide_welcome_screen=True,
