@@ -156,7 +156,10 @@ def test_interrupt_exit_codes(sig, code, delay):
     """Exit 130/143 with one line, and no crash at exit: an interrupted wait for the
     simulation thread once let it run into interpreter shutdown (a segfault, exit -11)."""
     proc = subprocess.Popen([sys.executable, "-m", "attitude_lab", "run", "free_body",
-                             "--duration", "100000", "--no-record"], cwd=ROOT,
+                             # RK4: the Euler integrator's energy growth makes the spinning
+                             # box diverge after ~1.3M steps, which a fast machine reaches
+                             "--integrator", "rk4", "--duration", "100000", "--no-record"],
+                            cwd=ROOT,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env={**os.environ, "PYTHONUNBUFFERED": "1"})
     try:

@@ -522,7 +522,10 @@ def test_viewer_options_need_a_display(monkeypatch, tmp_path, capsys):
 def test_interrupted_run_leaves_a_readable_recording(tmp_path, sig, code, capsys):
     path = tmp_path / "long.rrd"
     proc = subprocess.Popen([sys.executable, "-m", "attitude_lab", "run", "free_body",
-                             "--duration", "100000", "--save", str(path)], cwd=ROOT,
+                             # RK4: the Euler integrator's energy growth makes the spinning
+                             # box diverge after ~1.3M steps, which a fast machine reaches
+                             "--integrator", "rk4", "--duration", "100000", "--save",
+                             str(path)], cwd=ROOT,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env={**os.environ, "PYTHONUNBUFFERED": "1"})
     try:
@@ -554,7 +557,10 @@ def test_killed_run_leaves_a_file_that_names_its_model(tmp_path, capsys):
     (or, if the kill cut a record in half, a clear 'truncated' message)."""
     path = tmp_path / "killed.rrd"
     proc = subprocess.Popen([sys.executable, "-m", "attitude_lab", "run", "free_body",
-                             "--duration", "100000", "--save", str(path)], cwd=ROOT,
+                             # RK4: the Euler integrator's energy growth makes the spinning
+                             # box diverge after ~1.3M steps, which a fast machine reaches
+                             "--integrator", "rk4", "--duration", "100000", "--save",
+                             str(path)], cwd=ROOT,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.monotonic() + 60
