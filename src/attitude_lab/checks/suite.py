@@ -247,7 +247,7 @@ def check_euler_roundtrip(info: ModelInfo, chunk: Chunk, tol: dict | None = None
                 np.where(near, np.nan, err), items, counted=counted,
                 step_flags={"gimbal_lock": step_lock}, values={"euler_zyx": angles}),
         _result("euler_zyx_near_lock", f"the same round trip at body-steps within "
-                f"{GIMBAL_NEAR_RAD:g} rad of pitch ±90 deg (counted, not failed)",
+                f"{np.degrees(GIMBAL_NEAR_RAD):g} deg of pitch ±90 deg (counted, not failed)",
                 tolerance("euler_zyx_near_lock", tol), np.where(near, err, np.nan), items,
                 informational=True),
     ]

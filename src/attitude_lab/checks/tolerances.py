@@ -49,10 +49,12 @@ PROPAGATION_RK4_TOL = 1e-6
 #: rotation), those steps are counted, not failed.
 EULER_ROUNDTRIP_TOL = 1e-10
 
-#: (d) A body-step is "at or near gimbal lock" when the ZYX pitch is within this many radians
-#: of ±π/2 (0.057°): there yaw and roll are no longer separately determined to better than
-#: ~eps/cos(pitch) ≈ 2e-13 rad.
-GIMBAL_NEAR_RAD = 1e-3
+#: (d) A body-step is "at or near gimbal lock" when the ZYX pitch is within 1° of ±π/2.
+#: There yaw and roll lose ~1/cos(pitch) ≈ 57x of their precision (still ~1e-14 rad, so the
+#: round trip is reported, not failed), and a vehicle flipping at ~500°/s with 2 ms steps
+#: (the quadrotor's pitch flip, ~1° per step) is sampled inside the band at least once: a
+#: flip "through gimbal lock" is counted as such.
+GIMBAL_NEAR_RAD = 0.017453292519943295   # 1 degree
 
 #: (e) Torque-free free body, RK4: relative drift of the world-frame angular momentum
 #: |L(t) - L(0)| / |L(0)| and of the kinetic energy |E(t) - E(0)| / E(0) over the run.
