@@ -143,15 +143,13 @@ def test_singular_allocation_is_refused():
     assert int(t.trntype[0]) == TRN_SITE
 
 
-def test_actuator_table_from_the_model_info_xml():
-    from attitude_lab.sim.actuators import actuator_table_from_xml
-
+def test_model_info_carries_mujocos_actuator_transmissions():
+    """The flight code reads gear/trntype/trnid from ModelInfo: they must be MuJoCo's."""
     model, info = _load(None)
-    t = actuator_table_from_xml(info.xml)
-    np.testing.assert_array_equal(t.gear, actuator_table(model).gear)
+    t = actuator_table(model)
+    np.testing.assert_array_equal(info.actuator_gear, t.gear)
+    np.testing.assert_array_equal(info.actuator_trntype, t.trntype)
+    np.testing.assert_array_equal(info.actuator_trnid[:, 0], t.trnid)
+    np.testing.assert_array_equal(info.actuator_trnid[:, 1], t.refsite)
     assert t.trntype_names[:4] == ["site"] * 4 and t.trntype_names[4:] == ["joint"] * 2
     assert t.names == info.actuator_names
-    with pytest.raises(ModelError, match="no XML"):
-        actuator_table_from_xml("  ")
-    with pytest.raises(ModelError, match="cannot compile"):
-        actuator_table_from_xml("<mujoco><worldbody><body></mujoco>")

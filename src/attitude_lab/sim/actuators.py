@@ -1,11 +1,10 @@
 """Actuator transmissions of a MuJoCo model as plain arrays (gear, transmission type, target).
 
-:class:`~attitude_lab.sim.capture.ModelInfo` carries actuator names and control ranges but not
-the transmission (``actuator_gear``, ``actuator_trntype``, ``actuator_trnid``), which a rotor
-mixer needs: a thrust actuator on a site with ``gear = (0, 0, 1, 0, 0, k)`` applies
-``ctrl`` newtons along the site's z axis and ``k * ctrl`` newton-metres about it. This module
-reads those from a compiled model (or from the model XML that ModelInfo stores) and returns
-NumPy arrays, so :mod:`attitude_lab.flight` never imports MuJoCo.
+A thrust actuator on a site with ``gear = (0, 0, 1, 0, 0, k)`` applies ``ctrl`` newtons along
+the site's z axis and ``k * ctrl`` newton-metres about it. The harness copies
+``actuator_gear/trntype/trnid`` into :class:`~attitude_lab.sim.capture.ModelInfo` (which is
+what :mod:`attitude_lab.flight` reads, without MuJoCo); :func:`actuator_table` reads the same
+from a compiled model, with names and ranges, for tests and tools.
 """
 
 from __future__ import annotations
@@ -14,8 +13,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-
-from attitude_lab.errors import ModelError
 
 # mjtTrn, repeated so callers need not import mujoco.
 TRN_JOINT = 0
@@ -98,22 +95,3 @@ def actuator_table(model: Any) -> ActuatorTable:
         refsite=trnid[:, 1].copy(),
         ctrl_range=rng,
     )
-
-
-def actuator_table_from_xml(xml: str, *, what: str = "the model") -> ActuatorTable:
-    """Compile MJCF text (e.g. ``ModelInfo.xml``) and read its actuator transmissions.
-
-    Raises
-    ------
-    ModelError
-        If the XML is empty or does not compile.
-    """
-    import mujoco
-
-    if not xml or not xml.strip():
-        raise ModelError(f"{what} has no XML text to read the actuator gear from")
-    try:
-        model = mujoco.MjModel.from_xml_string(xml)
-    except ValueError as e:
-        raise ModelError(f"cannot compile {what} to read its actuators: {e}") from None
-    return actuator_table(model)
