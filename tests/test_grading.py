@@ -18,7 +18,8 @@ from attitude_lab.grading import grader
 from attitude_lab.grading.checks import Check, Mistake, evaluate
 from attitude_lab.grading.labs import find_lab
 from attitude_lab.grading.mistakes import MESSAGES
-from attitude_lab.grading.sandbox import CallResult, Limits, Sandbox, WorkerError, decode_payload
+from attitude_lab.grading.protocol import CallResult, WorkerError, decode_payload
+from attitude_lab.grading.sandbox import Limits, Sandbox
 
 SUBS = Path(__file__).parent / "lab_submissions"
 

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from attitude_lab.grading import mistakes as _mistakes
-from attitude_lab.grading.sandbox import CallResult, WorkerError
+from attitude_lab.grading.protocol import CallResult, WorkerError
 
 Value = Any  # an array, or a list of arrays (a tuple return)
 

@@ -22,7 +22,8 @@ import numpy as np
 from attitude_lab.errors import UsageError
 from attitude_lab.grading.checks import Check, LoopCheck, Outcome, evaluate, run_loop
 from attitude_lab.grading.labs import LabInfo, load_checks_module
-from attitude_lab.grading.sandbox import Limits, Sandbox, WorkerError
+from attitude_lab.grading.protocol import WorkerError
+from attitude_lab.grading.sandbox import Limits, Sandbox
 
 
 @dataclass

@@ -19,8 +19,6 @@ from __future__ import annotations
 
 import contextlib
 import functools
-import io
-import json
 import os
 import select
 import shutil
@@ -31,15 +29,25 @@ import sys
 import tempfile
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from attitude_lab.grading.protocol import (
+    MAX_REPLY_BYTES,
+    CallResult,
+    ImportInfo,
+    WorkerError,
+    call_result,
+    decode_payload,
+    encode_frame,
+    text_field,
+)
+
 WORKER_SCRIPT = Path(__file__).with_name("worker.py")
 
-MAX_REPLY_BYTES = 64 * 1024 * 1024
 STREAM_LIMIT = 16 * 1024
 
 
@@ -200,48 +208,6 @@ def _kill_orphans(start_ticks: int, keep: set[int]) -> int:
     return n
 
 
-class WorkerError(Exception):
-    """A request produced no reply: timeout, crash, closed pipe or malformed frame."""
-
-    def __init__(self, kind: str, message: str) -> None:
-        super().__init__(message)
-        self.kind = kind
-        self.message = message
-
-
-@dataclass
-class CallResult:
-    """One call's outcome, as parsed from the worker (plain data only).
-
-    ``value`` is a float64 array, or a list of them when the function returned a tuple of
-    differently shaped things (e.g. ``(axis, angle)``). ``error`` is the exception type name
-    when the call raised.
-    """
-
-    ok: bool
-    value: Any = None
-    error: str = ""
-    message: str = ""
-    traceback: str = ""
-    stdout: str = ""
-    stderr: str = ""
-    seconds: float = 0.0
-
-
-@dataclass
-class ImportInfo:
-    """How the submission's import went (the worker's ``hello``)."""
-
-    ok: bool
-    functions: list[str] = field(default_factory=list)
-    error: str = ""
-    message: str = ""
-    traceback: str = ""
-    stdout: str = ""
-    stderr: str = ""
-    failure: WorkerError | None = None
-
-
 class _Drain(threading.Thread):
     """Read a pipe to EOF, keeping the first ``limit`` bytes."""
 
@@ -270,101 +236,6 @@ class _Drain(threading.Thread):
         if self.total > len(self.buf):
             out += f"\n... [{self.total - len(self.buf)} more bytes not shown]"
         return out
-
-
-def _encode(obj: Any) -> bytes:
-    blobs: list[bytes] = []
-
-    def enc(x: Any) -> Any:
-        if isinstance(x, np.ndarray):
-            if x.dtype.kind not in "biuf":
-                raise TypeError(f"cannot send array of dtype {x.dtype}")
-            bio = io.BytesIO()
-            np.save(bio, np.ascontiguousarray(x), allow_pickle=False)
-            blobs.append(bio.getvalue())
-            return {"__array__": len(blobs) - 1}
-        if isinstance(x, np.generic):
-            return x.item()
-        if isinstance(x, dict):
-            return {str(k): enc(v) for k, v in x.items()}
-        if isinstance(x, list | tuple):
-            return [enc(v) for v in x]
-        if x is None or isinstance(x, bool | int | float | str):
-            return x
-        raise TypeError(f"cannot send {type(x).__name__} to the worker")
-
-    header = json.dumps({"body": enc(obj), "blobs": [len(b) for b in blobs]}).encode()
-    payload = struct.pack(">I", len(header)) + header + b"".join(blobs)
-    return struct.pack(">Q", len(payload)) + payload
-
-
-def decode_payload(payload: bytes) -> Any:
-    """Parse one frame's payload; raise :class:`WorkerError` on anything unexpected.
-
-    Only JSON and numeric ``.npy`` blobs are accepted (``allow_pickle=False``); arrays come
-    back as float64.
-    """
-    try:
-        (hlen,) = struct.unpack(">I", payload[:4])
-        if hlen > len(payload) - 4:
-            raise ValueError("header length beyond payload")
-        header = json.loads(payload[4:4 + hlen].decode("utf-8"))
-        sizes = header["blobs"]
-        if not isinstance(sizes, list) or not all(isinstance(n, int) and n >= 0
-                                                   for n in sizes):
-            raise ValueError("bad blob table")
-        if 4 + hlen + sum(sizes) != len(payload):
-            raise ValueError("blob sizes do not add up to the payload")
-        arrays = []
-        pos = 4 + hlen
-        for n in sizes:
-            a = np.lib.format.read_array(io.BytesIO(payload[pos:pos + n]), allow_pickle=False)
-            if a.dtype.kind not in "biuf":
-                raise ValueError(f"array of dtype {a.dtype}")
-            arrays.append(np.asarray(a, dtype=np.float64))
-            pos += n
-    except WorkerError:
-        raise
-    except Exception as e:
-        raise WorkerError("garbled", f"the worker sent a malformed reply ({e})") from None
-
-    def dec(x: Any, depth: int = 0) -> Any:
-        if depth > 20:
-            raise WorkerError("garbled", "the worker sent a too deeply nested reply")
-        if isinstance(x, dict):
-            if set(x) == {"__array__"}:
-                i = x["__array__"]
-                if not isinstance(i, int) or not 0 <= i < len(arrays):
-                    raise WorkerError("garbled", "the worker sent a bad array reference")
-                return arrays[i]
-            return {k: dec(v, depth + 1) for k, v in x.items()}
-        if isinstance(x, list):
-            return [dec(v, depth + 1) for v in x]
-        return x
-
-    return dec(header.get("body"))
-
-
-def _str(d: dict, key: str, limit: int = 4000) -> str:
-    v = d.get(key, "")
-    return v[:limit] if isinstance(v, str) else ""
-
-
-def _call_result(d: Any) -> CallResult:
-    if not isinstance(d, dict):
-        raise WorkerError("garbled", "the worker sent a malformed call result")
-    ok = d.get("ok") is True
-    value = d.get("value") if ok else None
-    if ok:
-        bad = not (isinstance(value, np.ndarray) or (
-            isinstance(value, list) and all(isinstance(v, np.ndarray) for v in value)))
-        if bad:
-            raise WorkerError("garbled", "the worker sent a result that is not an array")
-    secs = d.get("seconds", 0.0)
-    return CallResult(ok=ok, value=value, error=_str(d, "error", 200),
-                      message=_str(d, "message"), traceback=_str(d, "traceback"),
-                      stdout=_str(d, "stdout"), stderr=_str(d, "stderr"),
-                      seconds=float(secs) if isinstance(secs, int | float) else 0.0)
 
 
 class Sandbox:
@@ -463,12 +334,14 @@ class Sandbox:
             funcs = hello.get("functions", [])
             info = ImportInfo(ok=True, functions=[f for f in funcs if isinstance(f, str)]
                               if isinstance(funcs, list) else [],
-                              stdout=_str(hello, "stdout"), stderr=_str(hello, "stderr"))
+                              stdout=text_field(hello, "stdout"),
+                              stderr=text_field(hello, "stderr"))
         else:
-            info = ImportInfo(ok=False, error=_str(hello, "error", 200),
-                              message=_str(hello, "message"),
-                              traceback=_str(hello, "traceback"),
-                              stdout=_str(hello, "stdout"), stderr=_str(hello, "stderr"))
+            info = ImportInfo(ok=False, error=text_field(hello, "error", 200),
+                              message=text_field(hello, "message"),
+                              traceback=text_field(hello, "traceback"),
+                              stdout=text_field(hello, "stdout"),
+                              stderr=text_field(hello, "stderr"))
             self._kill()
         self.import_info = info
         return info
@@ -572,7 +445,7 @@ class Sandbox:
         timeout = min(self.limits.call_timeout if timeout is None else timeout, left)
         rid = self._next_id
         self._next_id += 1
-        frame = _encode({"id": rid, "calls": calls})
+        frame = encode_frame({"id": rid, "calls": calls})
         try:
             self._send(frame, timeout)
             reply = self._read_frame(timeout, f"after {timeout:g} s (infinite loop, or far "
@@ -584,7 +457,7 @@ class Sandbox:
             results = reply.get("results")
             if not isinstance(results, list) or len(results) != len(calls):
                 raise WorkerError("garbled", "the worker sent the wrong number of results")
-            return [_call_result(r) for r in results]
+            return [call_result(r) for r in results]
         except WorkerError:
             self._kill()
             raise
