@@ -11,7 +11,9 @@ computed here. Exit status: 0 every file got full marks, 1 some did not, 2 bad u
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
+import signal
 import sys
 from pathlib import Path
 from typing import Any
@@ -62,9 +64,12 @@ def register(subparsers: Any) -> None:
                     help="wall-clock budget per submission (default 300)")
     gr.add_argument("--memory", type=int, default=2048, metavar="MB",
                     help="address-space limit of the student's process, MiB (default 2048)")
-    gr.add_argument("--forbid-import", default="", metavar="PKG[,PKG]",
-                    help="top-level packages submissions may not import, e.g. "
-                    "attitude_lab,scipy (a deterrent: the import fails with a message)")
+    gr.add_argument("--unsafe-same-user", action="store_true",
+                    help="where no isolation is possible, run student code as your own "
+                    "user (trusted code only; printed and recorded in results.json)")
+    gr.add_argument("--jobs", type=int, default=None, metavar="N",
+                    help="grade N submissions at a time (default: the number of cores); "
+                    "the results are the same as one at a time")
     gr.add_argument("-q", "--quiet", action="store_true",
                     help="one line per check, no feedback text")
     gr.set_defaults(func=cmd_grade)
@@ -130,6 +135,7 @@ def cmd_grade(args: argparse.Namespace) -> int:
     """``grade NN FILE.py [...]``: grade, print, and write results/CSV/recording."""
     from attitude_lab.errors import UsageError
     from attitude_lab.grading import grader
+    from attitude_lab.grading.batch import Interrupted, grade_many, interrupts
     from attitude_lab.grading.labs import find_lab
     from attitude_lab.grading.sandbox import Limits
 
@@ -158,20 +164,26 @@ def cmd_grade(args: argparse.Namespace) -> int:
         raise UsageError(f"--record needs a .rrd file name, got {args.record}")
     lab = find_lab(args.lab)
     run = grader.prepare(lab, seed=args.seed)
-    forbidden = tuple(p.strip() for p in args.forbid_import.split(",") if p.strip())
-    bad = [p for p in forbidden if not p.isidentifier()]
-    if bad:
-        raise UsageError(f"--forbid-import takes package names separated by commas, got "
-                         f"{', '.join(map(repr, bad))}")
     limits = Limits(call_timeout=args.timeout, total_timeout=args.total_timeout,
                     memory_mb=args.memory, import_timeout=max(20.0, args.timeout),
-                    forbidden_imports=forbidden)
-    results = []
-    for f in files:
-        res = grader.grade(run, f, limits)
-        results.append(res)
+                    unsafe_same_user=args.unsafe_same_user)
+    print(limits.isolation.describe())
+    jobs = args.jobs if args.jobs is not None else (os.cpu_count() or 1)
+    if jobs < 1:
+        raise UsageError(f"--jobs must be at least 1, got {jobs}")
+
+    def show(res: Any) -> None:
         print(grader.format_text(run, res, verbose=not args.quiet))
         sys.stdout.flush()
+
+    try:
+        with interrupts():
+            results = grade_many(run, files, limits, jobs=jobs, on_result=show)
+    except Interrupted as e:
+        print(f"attitude-lab: grading stopped by {signal.Signals(e.signum).name}; every "
+              "process of the submissions being graded was killed and their folders "
+              "removed", file=sys.stderr)
+        return 128 + e.signum
     if len(results) > 1:
         full = sum(r.score == r.max_score for r in results)
         print(f"{len(results)} submissions graded, {full} with full marks (seed {run.seed})")

@@ -1,24 +1,27 @@
-"""Run untrusted student code in a separate, limited process and get plain arrays back.
+"""Run untrusted student code in an isolated, limited process and get plain arrays back.
 
-The grader never imports a submission. :class:`Sandbox` copies the submission into a fresh
-temporary directory, starts ``python -I worker.py`` there (a new session, minimal
-environment, resource limits applied by the worker before any student code runs) and talks
-to it over two dedicated pipes, so nothing the student prints can be mistaken for an answer.
-Student ``stdout``/``stderr`` at the file-descriptor level go to pipes drained by threads that
-keep only the first :data:`STREAM_LIMIT` bytes.
+The grader never imports a submission. :class:`Sandbox` holds one submission: its own uid
+(when the grader is root), its own cgroup (where one can be made), a private temporary
+folder, and a worker process (:mod:`attitude_lab.grading.worker`) started from the read-only
+student Python (:mod:`attitude_lab.grading.student_env`) inside the isolation the machine
+allows (:mod:`attitude_lab.grading.isolation`). The grader talks to the worker over two
+dedicated pipes, so nothing the student prints can be mistaken for an answer; student
+``stdout``/``stderr`` at the file-descriptor level go to pipes drained by threads that keep
+only the first :data:`STREAM_LIMIT` bytes.
 
 Every request has a wall-clock timeout; a worker that misses it, dies, closes its pipe or
-sends a malformed frame is killed (its whole process group) and replaced by a fresh one for
-the next request. An overall deadline bounds the total time spent on one submission.
+sends a malformed frame is killed - with everything it started - and replaced by a fresh one
+for the next request. An overall deadline bounds the total time spent on one submission.
+:meth:`Sandbox.close` (and :func:`close_all`, for signal handlers) kills every process of
+the submission and removes its folder and cgroup.
 
-Replies are parsed with ``np.load(..., allow_pickle=False)`` under a size limit; only
-numeric arrays are accepted. See :mod:`attitude_lab.grading.worker` for the wire format.
+Replies are parsed with ``allow_pickle=False`` under a size limit; only numeric arrays are
+accepted (:mod:`attitude_lab.grading.protocol`).
 """
 
 from __future__ import annotations
 
 import contextlib
-import functools
 import os
 import select
 import shutil
@@ -29,12 +32,13 @@ import sys
 import tempfile
 import threading
 import time
+import weakref
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
+from attitude_lab.grading.isolation import Cgroup, Isolation, allocate_ids, detect, kill_uid
+from attitude_lab.grading.isolation import remove_files_of as _remove_files_of
 from attitude_lab.grading.protocol import (
     MAX_REPLY_BYTES,
     CallResult,
@@ -45,36 +49,39 @@ from attitude_lab.grading.protocol import (
     encode_frame,
     text_field,
 )
-
-WORKER_SCRIPT = Path(__file__).with_name("worker.py")
+from attitude_lab.grading.student_env import student_env
 
 STREAM_LIMIT = 16 * 1024
 
 
-@dataclass
+@dataclass(frozen=True)
 class Limits:
-    """Resource limits for one submission.
+    """Resource limits for one submission (all of its processes together where possible).
 
     Attributes
     ----------
     call_timeout : float
-        Wall-clock seconds allowed for one request (one check's calls), seconds.
+        Wall-clock seconds allowed for one request (one check's calls).
     import_timeout : float
         Wall-clock seconds allowed for starting Python and importing the submission.
     total_timeout : float
         Hard wall-clock budget for the whole submission; afterwards every remaining request
         fails at once.
     memory_mb : int
-        Address-space limit (``RLIMIT_AS``) of the worker, MiB.
+        Memory of the whole submission (cgroup), MiB; also each process's address space
+        (``RLIMIT_AS``).
     file_mb : int
-        Largest file the worker may write (``RLIMIT_FSIZE``), MiB.
-    drop_privileges : bool or None
-        Run student code as ``nobody``; None: when root and Python is world-readable.
-    forbidden_imports : tuple of str
-        Top-level packages the submission may not import (e.g. ``("attitude_lab",
-        "scipy")``): a deterrent against handing in the reference, not a security wall.
-    python : str, optional
-        Interpreter for the workers (with NumPy); default ``sys.executable``.
+        Largest file the submission may write (``RLIMIT_FSIZE``), MiB.
+    disk_mb : int
+        Everything it may write, MiB (the size of its private tmpfs, in namespaces).
+    processes : int
+        Processes and threads of the submission at once (cgroup ``pids.max``, and
+        ``RLIMIT_NPROC`` of its uid).
+    open_files : int
+        Open files per process (``RLIMIT_NOFILE``).
+    unsafe_same_user : bool
+        Allow running student code as the grader's own user when nothing safer is
+        possible (trusted code only).
     """
 
     call_timeout: float = 10.0
@@ -82,56 +89,18 @@ class Limits:
     total_timeout: float = 300.0
     memory_mb: int = 2048
     file_mb: int = 8
-    drop_privileges: bool | None = None
-    forbidden_imports: tuple[str, ...] = ()
-    python: str | None = None
+    disk_mb: int = 64
+    processes: int = 64
+    open_files: int = 256
+    unsafe_same_user: bool = False
 
     @property
-    def interpreter(self) -> str:
-        """The Python that runs the workers (needs NumPy); default: the grader's own."""
-        return self.python or sys.executable
-
-    def should_drop(self) -> bool:
-        """Run the worker as ``nobody``? ``None`` = when root and Python is readable by all."""
-        if self.drop_privileges is not None:
-            return self.drop_privileges
-        return (hasattr(os, "geteuid") and os.geteuid() == 0
-                and _python_world_readable(self.interpreter))
+    def isolation(self) -> Isolation:
+        """The isolation these limits are applied in on this machine (probed once)."""
+        return detect(self.unsafe_same_user)
 
 
-def _world_readable(path: str) -> bool:
-    p = Path(path).resolve()
-    try:
-        for parent in [*reversed(p.parents), p]:
-            mode = parent.stat().st_mode
-            if not mode & 0o001:  # others may not traverse
-                return False
-        return bool(p.stat().st_mode & 0o004)
-    except OSError:
-        return False
-
-
-@functools.lru_cache(maxsize=8)
-def _python_world_readable(python: str) -> bool:
-    """Could user ``nobody`` run ``python`` with NumPy (binary, stdlib, NumPy's folder)?"""
-    if python == sys.executable:
-        import sysconfig
-
-        paths = [sys.executable, sysconfig.get_paths()["stdlib"],
-                 os.path.dirname(np.__file__)]
-    else:
-        try:
-            out = subprocess.run(
-                [python, "-I", "-c", "import sys, sysconfig, os, numpy; print(sys.executable);"
-                 "print(sysconfig.get_paths()['stdlib']); print(os.path.dirname("
-                 "numpy.__file__))"], capture_output=True, text=True, timeout=30)
-        except (OSError, subprocess.TimeoutExpired):
-            return False
-        paths = out.stdout.split("\n")[:3]
-        if out.returncode != 0 or len(paths) < 3:
-            return False
-    return all(_world_readable(p) for p in paths)
-
+# ---- the same-user fallback: orphans are found as this process's re-parented children -----
 
 _SUBREAPER = False
 
@@ -139,9 +108,8 @@ _SUBREAPER = False
 def _become_subreaper() -> None:
     """Make this process the reaper of orphaned descendants (Linux ``PR_SET_CHILD_SUBREAPER``).
 
-    A student process that double-forks (even with ``setsid``, leaving the worker's process
-    group) is then re-parented to the grader instead of init, and :func:`_kill_orphans`
-    finds and kills it when the worker is closed.
+    Only needed without namespaces and without a uid of the submission's own: a process that
+    double-forks is then re-parented to the grader and :func:`_kill_orphans` finds it.
     """
     global _SUBREAPER
     if _SUBREAPER or not sys.platform.startswith("linux"):
@@ -195,7 +163,7 @@ def _kill_orphans(start_ticks: int, keep: set[int]) -> int:
     if start_ticks < 0 or not _SUBREAPER:
         return 0
     n = 0
-    for _ in range(3):  # a dying orphan may leave orphans of its own
+    for _ in range(20):  # a dying orphan may leave orphans of its own
         pids = [p for p in _proc_children_since(start_ticks) if p not in keep]
         if not pids:
             break
@@ -206,6 +174,38 @@ def _kill_orphans(start_ticks: int, keep: set[int]) -> int:
                 os.waitpid(pid, 0)
             n += 1
     return n
+
+
+def _preexec(cgroup: Cgroup | None, ids: tuple[int, int] | None) -> Any:
+    """The child's set-up between fork and exec: cgroup, parent-death signal, uid."""
+    import ctypes
+
+    libc = ctypes.CDLL(None, use_errno=True)
+
+    def run() -> None:
+        if cgroup is not None:
+            cgroup.join()
+        libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG: die with the grader
+        if ids is not None:
+            uid, gid = ids
+            os.setgroups([])
+            os.setresgid(gid, gid, gid)
+            os.setresuid(uid, uid, uid)
+
+    return run
+
+
+_LIVE: weakref.WeakSet[Sandbox] = weakref.WeakSet()
+_LIVE_LOCK = threading.Lock()
+
+
+def close_all() -> None:
+    """Close every open sandbox of this process: for signal handlers and ``atexit``."""
+    with _LIVE_LOCK:
+        boxes = list(_LIVE)
+    for box in boxes:
+        with contextlib.suppress(Exception):
+            box.close()
 
 
 class _Drain(threading.Thread):
@@ -239,7 +239,7 @@ class _Drain(threading.Thread):
 
 
 class Sandbox:
-    """One submission's worker process (restarted after a failure).
+    """One submission: its uid, cgroup, folder and worker process (restarted after a failure).
 
     Parameters
     ----------
@@ -255,7 +255,11 @@ class Sandbox:
         self.submission = Path(submission)
         self.source = self.submission.read_bytes()
         self.limits = limits or Limits()
+        self.isolation = self.limits.isolation
+        self.env = student_env()
         self.deadline = time.monotonic() + self.limits.total_timeout
+        self.ids: tuple[int, int] | None = allocate_ids() if self.isolation.own_uid else None
+        self._cgroup: Cgroup | None = None
         self._proc: subprocess.Popen[bytes] | None = None
         self._dir: str | None = None
         self._req_w = -1
@@ -266,8 +270,13 @@ class Sandbox:
         self.restarts = 0
         self.stream_stdout = ""
         self.stream_stderr = ""
-        self.orphans_killed = 0
+        self.killed = 0
+        self.files_removed = 0
+        self.memory_peak = 0
         self._worker_ticks = -1
+        self._closed = False
+        with _LIVE_LOCK:
+            _LIVE.add(self)
 
     # ---- lifecycle ----------------------------------------------------------------------
     def __enter__(self) -> Sandbox:
@@ -279,36 +288,77 @@ class Sandbox:
     def _time_left(self) -> float:
         return self.deadline - time.monotonic()
 
+    def _prepare(self) -> None:
+        """The submission's folder (0700, the grader's; or given to its uid) and cgroup."""
+        if self._dir is None:
+            self._dir = tempfile.mkdtemp(prefix="attitude-lab-sandbox-")
+            target = Path(self._dir) / "submission.py"
+            fd = os.open(target, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o600)
+            with os.fdopen(fd, "wb") as f:
+                f.write(self.source)
+            if self.isolation.namespaces:
+                os.mkdir(Path(self._dir) / "root", 0o700)
+            elif self.ids is not None:  # new and empty but for our file: nothing to follow
+                for p in (self._dir, target):
+                    os.chown(p, *self.ids, follow_symlinks=False)
+        if self._cgroup is None and self.isolation.cgroups:
+            name = f"attitude-lab-{os.getpid()}-{id(self):x}-{self.restarts}"
+            self._cgroup = Cgroup.create(name, self.limits.memory_mb * 1024 * 1024,
+                                         self.limits.processes)
+
+    def _config(self, req_r: int, resp_w: int) -> dict[str, Any]:
+        assert self._dir is not None
+        lim = self.limits
+        cfg: dict[str, Any] = {
+            "submission": str(Path(self._dir) / "submission.py"), "req_fd": req_r,
+            "resp_fd": resp_w, "memory_mb": lim.memory_mb, "file_mb": lim.file_mb,
+            "cpu_s": int(lim.total_timeout) + 5, "open_files": lim.open_files,
+            "processes": lim.processes if self.ids is not None else 0, "jail": None}
+        if self.isolation.namespaces:
+            cfg["jail"] = {"mode": "root" if self.ids is not None else "user",
+                           "root": str(Path(self._dir) / "root"), "env": str(self.env.root),
+                           "disk_mb": lim.disk_mb,
+                           "uid": self.ids[0] if self.ids else 0,
+                           "gid": self.ids[1] if self.ids else 0}
+        return cfg
+
     def start(self) -> ImportInfo:
         """Start a worker and import the submission; returns (and keeps) the import info."""
+        import json
+
         self._kill()
         if self._time_left() <= 0:
             info = ImportInfo(ok=False, failure=WorkerError(
                 "budget", "the grading time budget for this submission is used up"))
             self.import_info = info
             return info
-        _become_subreaper()
-        self._dir = tempfile.mkdtemp(prefix="attitude-lab-sandbox-")
-        os.chmod(self._dir, 0o777)
-        target = Path(self._dir) / "submission.py"
-        target.write_bytes(self.source)
-        os.chmod(target, 0o644)
+        if self.isolation.mode == "unsafe":
+            _become_subreaper()
+        self._prepare()
         req_r, req_w = os.pipe()
         resp_r, resp_w = os.pipe()
-        env = {"PATH": os.environ.get("PATH", "/usr/bin:/bin"), "HOME": self._dir,
-               "TMPDIR": self._dir, "LANG": "C.UTF-8", "PYTHONDONTWRITEBYTECODE": "1",
-               "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
-               "MPLBACKEND": "Agg"}
-        cpu = int(self.limits.total_timeout) + 5
-        cmd = [self.limits.interpreter, "-I", str(WORKER_SCRIPT), str(target), str(req_r),
-               str(resp_w),
-               str(self.limits.memory_mb), str(self.limits.file_mb), str(cpu),
-               "1" if self.limits.should_drop() else "0",
-               ",".join(self.limits.forbidden_imports)]
+        home = "/sandbox" if self.isolation.namespaces else str(self._dir)
+        env = {"PATH": "/usr/bin:/bin", "HOME": home, "TMPDIR": "/tmp" if
+               self.isolation.namespaces else str(self._dir), "LANG": "C.UTF-8",
+               "PYTHONDONTWRITEBYTECODE": "1", "OPENBLAS_NUM_THREADS": "1",
+               "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
+        if self.env.library_path:
+            env["LD_LIBRARY_PATH"] = self.env.library_path
+        cmd = [*self.isolation.unshare_command(), str(self.env.python), "-I",
+               str(self.env.worker), json.dumps(self._config(req_r, resp_w))]
+        drop = self.ids if not self.isolation.namespaces else None
         try:
             self._proc = subprocess.Popen(
                 cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                cwd=self._dir, env=env, pass_fds=(req_r, resp_w), start_new_session=True)
+                cwd="/", env=env, pass_fds=(req_r, resp_w), start_new_session=True,
+                preexec_fn=_preexec(self._cgroup, drop))
+        except OSError as e:
+            os.close(req_w)
+            os.close(resp_r)
+            info = ImportInfo(ok=False, failure=WorkerError(
+                "sandbox", f"the grader could not start the sandbox: {e}"))
+            self.import_info = info
+            return info
         finally:
             os.close(req_r)
             os.close(resp_w)
@@ -336,6 +386,10 @@ class Sandbox:
                               if isinstance(funcs, list) else [],
                               stdout=text_field(hello, "stdout"),
                               stderr=text_field(hello, "stderr"))
+        elif hello.get("error") == "SandboxError":
+            self._kill()
+            info = ImportInfo(ok=False, failure=WorkerError(
+                "sandbox", text_field(hello, "message")))
         else:
             info = ImportInfo(ok=False, error=text_field(hello, "error", 200),
                               message=text_field(hello, "message"),
@@ -347,10 +401,23 @@ class Sandbox:
         return info
 
     def close(self) -> None:
-        """Kill the worker and remove its directory."""
+        """Kill every process of the submission, remove its folder and its cgroup."""
         self._kill()
+        if self._closed:
+            return
+        self._closed = True
+        if self.ids is not None:
+            self.killed += kill_uid(*self.ids)
+            if not self.isolation.namespaces:  # no private /tmp: remove what it left there
+                self.files_removed += _remove_files_of(self.ids[0])
+        if self._dir is not None:
+            shutil.rmtree(self._dir, ignore_errors=True)
+            self._dir = None
+        with _LIVE_LOCK:
+            _LIVE.discard(self)
 
     def _kill(self) -> None:
+        """End the worker and everything it started (the submission's folder stays)."""
         proc = self._proc
         if proc is not None:
             with contextlib.suppress(ProcessLookupError, PermissionError):
@@ -359,7 +426,8 @@ class Sandbox:
                 proc.kill()
             with contextlib.suppress(subprocess.TimeoutExpired):
                 proc.wait(timeout=5)
-            self.orphans_killed += _kill_orphans(self._worker_ticks, keep={proc.pid})
+            if self.isolation.mode == "unsafe":
+                self.killed += _kill_orphans(self._worker_ticks, keep={proc.pid})
             for d in self._drains:
                 d.join(timeout=2)
             if self._drains:
@@ -371,14 +439,18 @@ class Sandbox:
                         s.close()
             self._proc = None
             self._drains = []
+        if self.ids is not None and not self.isolation.namespaces:
+            self.killed += kill_uid(*self.ids)
+        if self._cgroup is not None:
+            self.killed += self._cgroup.kill()
+            self.memory_peak = max(self.memory_peak, self._cgroup.memory_peak())
+            self._cgroup.remove()
+            self._cgroup = None
         for fd in (self._req_w, self._resp_r):
             if fd >= 0:
                 with contextlib.suppress(OSError):
                     os.close(fd)
         self._req_w = self._resp_r = -1
-        if self._dir is not None:
-            shutil.rmtree(self._dir, ignore_errors=True)
-            self._dir = None
 
     # ---- protocol -----------------------------------------------------------------------
     def _exit_description(self) -> str:

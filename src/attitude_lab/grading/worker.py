@@ -1,18 +1,23 @@
 """The sandbox worker: the only process that ever runs student code.
 
-This file is executed as a script (``python -I worker.py ...``) by
+This file is executed as a script (``python -I worker-<hash>.py CONFIG``) by
 :mod:`attitude_lab.grading.sandbox`; it is never imported by the grader. It imports only the
 standard library and NumPy, and nothing from ``attitude_lab``, so nothing the student changes
 here can reach the grader: the grader lives in another process and only ever reads the plain
 arrays this worker sends back.
 
-Start-up, before any student code runs:
+Start-up, before any student code runs (the configuration is one JSON argument):
 
-1. apply resource limits (address space, file size, core dumps, CPU time) and, when started
-   as root (Gradescope), drop to an unprivileged user;
-2. ``chdir`` into the fresh temporary directory the grader made;
-3. import the submission from its copy in that directory and send a ``hello`` frame listing
-   the callables it defines (or the import error).
+1. when the grader started it in namespaces (see :mod:`attitude_lab.grading.isolation`),
+   build the jail: a new root file system on a size-limited tmpfs with the system libraries
+   and the student Python read-only, a private ``/tmp`` and ``/sandbox`` holding a copy of
+   the submission, no host folder mounted; pivot into it;
+2. apply per-process limits (address space, file size, core dumps, CPU time, open files);
+3. import NumPy, then drop every privilege: to the submission's own uid (grader running as
+   root) or to an unprivileged user of a nested user namespace (ordinary user), with
+   ``no_new_privs`` set and a process-count limit for that uid;
+4. import the submission from its copy and send a ``hello`` frame listing the callables it
+   defines (or the import error).
 
 Then it answers requests on the request pipe, one per check. A request lists calls
 ``{"func", "args", "kwargs"}``; the reply holds, per call, either the return value converted
@@ -68,7 +73,8 @@ class _BoundedText(io.TextIOBase):
         return out
 
 
-def _apply_limits(mem_mb: int, fsize_mb: int, cpu_s: int) -> None:
+def _apply_limits(cfg: dict) -> None:
+    """Per-process resource limits, set before any student code runs."""
     import resource
 
     def setlim(which: int, value: int) -> None:
@@ -77,61 +83,175 @@ def _apply_limits(mem_mb: int, fsize_mb: int, cpu_s: int) -> None:
         except (ValueError, OSError):  # pragma: no cover - platform without the limit
             pass
 
-    if mem_mb > 0:
-        setlim(resource.RLIMIT_AS, mem_mb * 1024 * 1024)
-    setlim(resource.RLIMIT_FSIZE, fsize_mb * 1024 * 1024)
+    if cfg["memory_mb"] > 0:
+        setlim(resource.RLIMIT_AS, cfg["memory_mb"] * 1024 * 1024)
+    setlim(resource.RLIMIT_FSIZE, cfg["file_mb"] * 1024 * 1024)
     setlim(resource.RLIMIT_CORE, 0)
-    if cpu_s > 0:
-        setlim(resource.RLIMIT_CPU, cpu_s)
+    if cfg["cpu_s"] > 0:
+        setlim(resource.RLIMIT_CPU, cfg["cpu_s"])
+    if cfg.get("open_files", 0) > 0:
+        setlim(resource.RLIMIT_NOFILE, cfg["open_files"])
 
 
-def _drop_privileges(workdir: str) -> None:
-    """When running as root (e.g. on Gradescope), become ``nobody`` before student code."""
-    if not hasattr(os, "geteuid") or os.geteuid() != 0:
-        return
+# ---- the jail: private mount, PID, network and IPC namespaces ----------------------------
+# Started by `unshare --mount --net --ipc --uts --pid --fork [--user --map-root-user]`, this
+# process is PID 1 of a new PID namespace (when it dies, the kernel kills every process the
+# submission started) and root of a new mount namespace, as real root or as root of a user
+# namespace. It builds a new root file system on a size-limited tmpfs holding only the
+# system libraries, the read-only student Python and the submission's own folder, pivots
+# into it, detaches the old root, and only then drops every privilege.
+
+MS_RDONLY, MS_NOSUID, MS_NODEV, MS_NOEXEC = 1, 2, 4, 8
+MS_REMOUNT, MS_BIND, MS_REC, MS_PRIVATE = 32, 4096, 16384, 1 << 18
+MS_NOATIME, MS_NODIRATIME, MS_RELATIME = 1024, 2048, 1 << 21
+MNT_DETACH = 2
+CLONE_NEWUSER = 0x10000000
+PR_SET_NO_NEW_PRIVS = 38
+SYS_PIVOT_ROOT = {"x86_64": 155, "aarch64": 41, "arm64": 41}
+INNER_ID = 1000  # the submission's uid/gid inside its own user namespace (user mode)
+# host paths whose Python packages student code must not see (a system NumPy or SciPy, or
+# an attitude-lab installed system-wide)
+MASKED = ("/usr/local", "/usr/lib/python2*", "/usr/lib/python3*", "/usr/share/python*",
+          "/usr/lib/*/python3*")
+
+
+class JailError(Exception):
+    """The sandbox could not be built (reported to the grader; never student-caused)."""
+
+
+def _libc():
+    import ctypes
+
+    return ctypes.CDLL(None, use_errno=True)
+
+
+def _sys(libc, name: str, *args) -> None:
+    import ctypes
+
+    if getattr(libc, name)(*args) != 0:
+        err = ctypes.get_errno()
+        shown = ", ".join(a.decode() if isinstance(a, bytes) else str(a) for a in args)
+        raise JailError(f"{name}({shown}): {os.strerror(err)}")
+
+
+def _mount(libc, src, target, fstype, flags: int, data: str | None = None) -> None:
+    def enc(x):
+        return None if x is None else os.fsencode(x)
+
+    _sys(libc, "mount", enc(src), enc(target), enc(fstype), flags, enc(data))
+
+
+def _host_flags(path: str) -> int:
+    """Mount flags of ``path``'s mount that a remount inside a user namespace must keep."""
+    f = os.statvfs(path).f_flag
+    out = 0
+    for st, ms in ((os.ST_NOSUID, MS_NOSUID), (os.ST_NODEV, MS_NODEV),
+                   (os.ST_NOEXEC, MS_NOEXEC), (os.ST_NOATIME, MS_NOATIME),
+                   (os.ST_NODIRATIME, MS_NODIRATIME), (os.ST_RELATIME, MS_RELATIME)):
+        if f & st:
+            out |= ms
+    return out
+
+
+def _bind_ro(libc, src: str, target: str) -> None:
+    _mount(libc, src, target, None, MS_BIND | MS_REC)
+    _mount(libc, None, target, None,
+           MS_BIND | MS_REMOUNT | MS_RDONLY | MS_NOSUID | _host_flags(src))
+
+
+def _mkdirs(path: str) -> None:
+    os.makedirs(path, mode=0o755, exist_ok=True)
+
+
+def _build_jail(cfg: dict, source: bytes) -> None:
+    import glob
+    import platform
+
+    jail = cfg["jail"]
+    libc = _libc()
+    new = jail["root"]
+    _mount(libc, None, "/", None, MS_REC | MS_PRIVATE)
+    _mount(libc, "tmpfs", new, "tmpfs", MS_NOSUID | MS_NODEV,
+           f"size={int(jail['disk_mb'])}m,mode=755")
+    os.umask(0o022)
+    # system libraries (read-only), the merged-/usr symlinks recreated as they are
+    for top in ("/usr", "/bin", "/sbin", "/lib", "/lib32", "/lib64", "/libx32"):
+        if os.path.islink(top):
+            os.symlink(os.readlink(top), new + top)
+        elif os.path.isdir(top):
+            _mkdirs(new + top)
+            _bind_ro(libc, top, new + top)
+    for pattern in MASKED:
+        for path in sorted(glob.glob(pattern)):
+            if os.path.isdir(path) and not os.path.islink(path) \
+                    and os.path.isdir(new + path):
+                _mount(libc, "tmpfs", new + path, "tmpfs",
+                       MS_RDONLY | MS_NOSUID | MS_NODEV, "size=4k,mode=755")
+    _mkdirs(new + "/etc")
+    for f in ("/etc/ld.so.cache",):
+        if os.path.isfile(f):
+            open(new + f, "w").close()
+            _bind_ro(libc, f, new + f)
+    _mkdirs(new + "/dev")
+    for dev in ("null", "zero", "random", "urandom"):
+        open(f"{new}/dev/{dev}", "w").close()
+        _mount(libc, f"/dev/{dev}", f"{new}/dev/{dev}", None, MS_BIND)
+    os.symlink("/proc/self/fd", new + "/dev/fd")
+    _mkdirs(new + "/proc")
+    _mount(libc, "proc", new + "/proc", "proc", MS_NOSUID | MS_NODEV | MS_NOEXEC)
+    env_root = jail["env"]
+    _mkdirs(new + env_root)
+    _bind_ro(libc, env_root, new + env_root)
+    os.mkdir(new + "/tmp", 0o700)
+    os.mkdir(new + "/sandbox", 0o700)
+    with open(new + "/sandbox/submission.py", "wb") as f:
+        f.write(source)
+    if jail["mode"] == "root":  # the submission's own uid owns its folders, nothing else
+        for p in ("/tmp", "/sandbox", "/sandbox/submission.py"):
+            os.chown(new + p, jail["uid"], jail["gid"], follow_symlinks=False)
+    # pivot into the new root and detach the old one: nothing of the host stays mounted
+    os.mkdir(new + "/.old", 0o700)
+    nr = SYS_PIVOT_ROOT.get(platform.machine())
+    if nr is None:
+        raise JailError(f"pivot_root: unknown system call number on {platform.machine()}")
+    _sys(libc, "syscall", nr, os.fsencode(new), os.fsencode(new + "/.old"))
+    os.chdir("/")
+    _sys(libc, "umount2", b"/.old", MNT_DETACH)
+    os.rmdir("/.old")
+    os.chdir("/sandbox")
+
+
+def _drop_privileges(cfg: dict) -> None:
+    """Become the submission's own unprivileged user: no way back, no new privileges."""
     import resource
 
-    uid = gid = 65534
-    try:
-        import pwd
-
-        pw = pwd.getpwnam("nobody")
-        uid, gid = pw.pw_uid, pw.pw_gid
-    except (ImportError, KeyError):
-        pass
-    os.chown(workdir, uid, gid)
-    for name in os.listdir(workdir):
-        os.chown(os.path.join(workdir, name), uid, gid)
-    os.setgroups([])
-    os.setgid(gid)
-    os.setuid(uid)
-    try:  # a fork bomb as nobody stays bounded
-        resource.setrlimit(resource.RLIMIT_NPROC, (64, 64))
-    except (ValueError, OSError):  # pragma: no cover
-        pass
-
-
-class _ForbiddenImports:
-    """A meta-path finder refusing some top-level packages (a deterrent, not a wall: the
-    student's process could remove it; the instructor guide says so)."""
-
-    def __init__(self, names: tuple[str, ...]) -> None:
-        self.names = names
-
-    def find_spec(self, fullname: str, path=None, target=None):
-        if fullname.split(".")[0] in self.names:
-            raise ImportError(f"importing {fullname} is not allowed in this lab: write the "
-                              "math yourself with NumPy")
-        return None
-
-
-def _forbid_imports(names: tuple[str, ...]) -> None:
-    for n in list(sys.modules):
-        if n.split(".")[0] in names:
-            del sys.modules[n]
-    sys.meta_path.insert(0, _ForbiddenImports(names))
-
-
+    jail = cfg.get("jail") or {}
+    mode = jail.get("mode")
+    libc = _libc()
+    if mode == "root":
+        uid, gid = jail["uid"], jail["gid"]
+        os.setgroups([])
+        os.setresgid(gid, gid, gid)
+        os.setresuid(uid, uid, uid)
+    elif mode == "user":
+        # a nested user namespace whose only user maps to ours: becoming that user drops
+        # every capability held in the outer namespace (where we were root, owning mounts)
+        _sys(libc, "unshare", CLONE_NEWUSER)
+        for name, text in (("setgroups", "deny"), ("uid_map", f"{INNER_ID} 0 1"),
+                           ("gid_map", f"{INNER_ID} 0 1")):
+            with open(f"/proc/self/{name}", "w") as f:
+                f.write(text)
+        os.setresgid(INNER_ID, INNER_ID, INNER_ID)
+        os.setresuid(INNER_ID, INNER_ID, INNER_ID)
+    _sys(libc, "prctl", PR_SET_NO_NEW_PRIVS, 1, 0, 0, 0)
+    if cfg.get("processes", 0) > 0:
+        # counts this uid's processes: with a uid per submission, exactly the submission's
+        try:
+            resource.setrlimit(resource.RLIMIT_NPROC, (cfg["processes"], cfg["processes"]))
+        except (ValueError, OSError):  # pragma: no cover
+            pass
+    if mode and (os.geteuid() == 0 or os.getuid() == 0):
+        raise JailError("still root after dropping privileges")
 def _read_exact(fd: int, n: int) -> bytes:
     buf = bytearray()
     while len(buf) < n:
@@ -220,24 +340,32 @@ def _safe_str(exc: BaseException) -> str:
 
 
 def main(argv: list[str]) -> int:
-    (submission, req_fd, resp_fd, mem_mb, fsize_mb, cpu_s, drop) = (
-        argv[0], int(argv[1]), int(argv[2]), int(argv[3]), int(argv[4]), int(argv[5]),
-        argv[6] == "1")
-    forbidden = tuple(m for m in (argv[7] if len(argv) > 7 else "").split(",") if m)
-    workdir = os.path.dirname(os.path.abspath(submission))
-    _apply_limits(mem_mb, fsize_mb, cpu_s)
-    os.chdir(workdir)
+    cfg = json.loads(argv[0])
+    req_fd, resp_fd = cfg["req_fd"], cfg["resp_fd"]
+    submission = cfg["submission"]
+    import numpy as np  # trusted, from the read-only student Python; before student code
+
+    try:
+        if cfg.get("jail"):
+            with open(submission, "rb") as f:
+                source = f.read()
+            _build_jail(cfg, source)
+            submission = "/sandbox/submission.py"
+        else:
+            os.chdir(os.path.dirname(os.path.abspath(submission)))
+        _apply_limits(cfg)
+        _drop_privileges(cfg)
+    except (JailError, OSError) as e:
+        _write_all(resp_fd, _encode({"kind": "hello", "ok": False, "error": "SandboxError",
+                                     "message": f"the grader could not build the sandbox: "
+                                                f"{e}"}, np))
+        return 3
+    workdir = os.getcwd()
     import importlib.util
 
-    import numpy as np  # before privileges drop and before student code
-
-    if drop:
-        _drop_privileges(workdir)
-    if forbidden:
-        _forbid_imports(forbidden)
     sys.dont_write_bytecode = True  # -I ignores PYTHONDONTWRITEBYTECODE
-    sys.argv = [submission]
-    sys.path.insert(0, workdir)
+    sys.argv = [os.path.basename(submission)]
+    sys.path.insert(0, workdir)  # with the standard library and NumPy: nothing else
 
     # --- import the submission ---------------------------------------------------------
     out, err = _BoundedText(CAPTURE_LIMIT), _BoundedText(CAPTURE_LIMIT)
