@@ -107,15 +107,13 @@ class Isolation:
             who = "an unprivileged user of its own user namespace"
         else:
             who = "THE GRADER'S OWN USER (--unsafe-same-user: trusted code only)"
-        parts = [f"Isolation: each submission runs as {who}"]
+        text = f"Isolation: each submission runs as {who}"
         if self.namespaces:
-            parts.append("in private mount, PID, network and IPC namespaces, seeing only "
-                         "the system libraries, a read-only Python with NumPy and its own "
-                         "folder")
-        parts.append("; memory and processes limited per submission by "
-                     + (f"a cgroup ({self.cgroups})" if self.cgroups else
-                        "per-process limits times a process-count limit"))
-        text = " ".join(parts[:2]) + parts[2] + "."
+            text += (" in private mount, PID, network and IPC namespaces, seeing only the "
+                     "system libraries, a read-only Python with NumPy and its own folder")
+        text += ("; its memory and processes are limited together by "
+                 + (f"a cgroup ({self.cgroups})." if self.cgroups else
+                    "per-process limits and a process-count limit."))
         if self.network:
             text += " The network is NOT isolated on this machine."
         for n in self.notes:

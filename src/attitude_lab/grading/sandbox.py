@@ -246,16 +246,20 @@ class Sandbox:
     submission : path
         The student's ``.py`` file; it is copied, never imported here.
     limits : Limits
+    isolation : Isolation, optional
+        The mode to run in; default: the strongest this machine allows
+        (:func:`~attitude_lab.grading.isolation.detect`).
 
     Use as a context manager; :meth:`call` sends one request (a list of calls) and returns
     one :class:`CallResult` per call, or raises :class:`WorkerError`.
     """
 
-    def __init__(self, submission: str | os.PathLike[str], limits: Limits | None = None) -> None:
+    def __init__(self, submission: str | os.PathLike[str], limits: Limits | None = None,
+                 isolation: Isolation | None = None) -> None:
         self.submission = Path(submission)
         self.source = self.submission.read_bytes()
         self.limits = limits or Limits()
-        self.isolation = self.limits.isolation
+        self.isolation = isolation or self.limits.isolation
         self.env = student_env()
         self.deadline = time.monotonic() + self.limits.total_timeout
         self.ids: tuple[int, int] | None = allocate_ids() if self.isolation.own_uid else None

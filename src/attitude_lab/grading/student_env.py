@@ -172,11 +172,15 @@ def _build(final: Path) -> None:
         libdir = tmp / "lib"
         libdir.mkdir()
         if sysconfig.get_config_var("Py_ENABLE_SHARED"):
-            src_lib = Path(sysconfig.get_config_var("LIBDIR") or "")
             name = sysconfig.get_config_var("INSTSONAME") or sysconfig.get_config_var(
                 "LDLIBRARY") or ""
-            lib = src_lib / name
-            if not lib.is_file():
+            # where it is now (a copy such as this environment itself), else where it was
+            # installed
+            found = [p / name for p in (Path(sys.base_prefix) / "lib",
+                                        Path(sysconfig.get_config_var("LIBDIR") or "/"))
+                     if os.access(p / name, os.R_OK)]
+            lib = found[0] if found else Path(name)
+            if not found:
                 raise UsageError(f"cannot find the Python shared library {lib} to build the "
                                  "student environment")
             shutil.copy2(lib, libdir / name)

@@ -202,8 +202,9 @@ def _build_jail(cfg: dict, source: bytes) -> None:
     env_root = jail["env"]
     _mkdirs(new + env_root)
     _bind_ro(libc, env_root, new + env_root)
-    os.mkdir(new + "/tmp", 0o700)
-    os.mkdir(new + "/sandbox", 0o700)
+    for d in ("/tmp", "/sandbox"):  # the student Python's folder may lie under /tmp
+        _mkdirs(new + d)
+        os.chmod(new + d, 0o700)
     with open(new + "/sandbox/submission.py", "wb") as f:
         f.write(source)
     if jail["mode"] == "root":  # the submission's own uid owns its folders, nothing else
