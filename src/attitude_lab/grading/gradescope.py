@@ -3,13 +3,19 @@
 ``attitude-lab lab package NN DIR`` writes DIR with
 
 - ``attitude-lab/``: a copy of the project (``pyproject.toml``, ``README.md``, ``src/``,
-  ``labs/``, ``models/``, ``docs/``), installed by ``setup.sh`` into ``/opt/attitude-lab``;
+  ``labs/``, ``models/``, ``docs/``);
+- ``requirements.lock``: the exact version of every package the grader needs, as installed
+  where the package was made (where its tests ran);
 - ``setup.sh``: run once by Gradescope when it builds the image (as root): finds or installs
-  Python >= 3.11, creates the venv, installs the project, makes it world-readable so that the
-  sandbox can run student code as the unprivileged user ``nobody``;
-- ``run_autograder``: run for every submission: picks the student's file, runs
-  ``attitude-lab grade NN FILE --results /autograder/results/results.json`` and, if the
-  grader itself could not run, still writes a results.json that says so (score 0).
+  Python >= 3.11 with ``venv``, creates ``/opt/attitude-lab``, installs the pinned
+  requirements and the project into it, builds the read-only student Python
+  (:mod:`attitude_lab.grading.student_env`) and makes the grader, the labs and the project
+  copy readable by root only;
+- ``run_autograder``: run for every submission: picks the student's file and runs
+  ``attitude-lab grade NN FILE --results /autograder/results/results.json``; the grader
+  runs the submission as a fresh unprivileged uid (in namespaces where the container allows
+  them) and writes results.json itself; if the grader could not run at all, a results.json
+  that says so (score 0) is written instead.
 
 Zip the *contents* of DIR (``cd DIR && zip -r ../labNN.zip .``) and upload it as the
 autograder. ``AUTOGRADER_ROOT`` and ``ATTITUDE_LAB`` override ``/autograder`` and the
@@ -19,7 +25,9 @@ installed command, for trying ``run_autograder`` locally.
 from __future__ import annotations
 
 import os
+import re
 import shutil
+from importlib import metadata
 from pathlib import Path
 
 from attitude_lab.errors import UsageError
@@ -46,20 +54,32 @@ if [ -z "$PY" ]; then
   apt-get install -y python3.11 python3.11-venv
   PY=python3.11
 fi
+if ! "$PY" -c "import ensurepip, venv" >/dev/null 2>&1; then
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update
+  apt-get install -y "$PY-venv" || apt-get install -y python3-venv
+fi
+command -v unshare >/dev/null 2>&1 || apt-get install -y util-linux
 "$PY" -m venv /opt/attitude-lab
 /opt/attitude-lab/bin/python -m pip install --upgrade pip
-# editable: labs/ and models/ are found next to src/ in the copied project
-/opt/attitude-lab/bin/python -m pip install -e "$HERE/attitude-lab"
-# the sandbox runs student code as 'nobody': Python, NumPy and the worker must be readable
-chmod -R a+rX /opt/attitude-lab "$HERE"
-chmod a+x "$HERE/run_autograder"
+# exactly the versions the project's tests ran with
+/opt/attitude-lab/bin/python -m pip install -r "$HERE/requirements.lock"
+# editable, without dependencies: labs/ and models/ are found next to src/
+/opt/attitude-lab/bin/python -m pip install --no-deps -e "$HERE/attitude-lab"
+# the student Python: a read-only, world-readable copy of the interpreter with NumPy only
+/opt/attitude-lab/bin/python -c \
+  "from attitude_lab.grading.student_env import student_env; print(student_env().root)"
+# the grader, the labs (with their checks) and the project copy: root only
+chmod -R go-rwx /opt/attitude-lab "$HERE"
+chmod 700 "$HERE/run_autograder"
 /opt/attitude-lab/bin/attitude-lab lab list
 """
 
 RUN_AUTOGRADER = r"""#!/usr/bin/env bash
 # Gradescope entry point for attitude-lab, lab {lab}: grade the student's file into
-# results.json. The student's code runs sandboxed (separate process, time and memory limits,
-# as user 'nobody'); only the grader writes the results.
+# results.json. The student's code runs as a fresh unprivileged uid with time, memory,
+# process and disk limits (and in private namespaces where the container allows them);
+# only the grader writes the results.
 set -u
 LAB="{lab}"
 ROOT="${{AUTOGRADER_ROOT:-/autograder}}"
@@ -67,6 +87,7 @@ AL="${{ATTITUDE_LAB:-/opt/attitude-lab/bin/attitude-lab}}"
 PY="$(dirname "$AL")/python"
 RESULTS="$ROOT/results/results.json"
 mkdir -p "$ROOT/results"
+chmod 755 "$ROOT/results"
 
 fail() {{  # write a results.json with score 0 and a message
   "$PY" - "$RESULTS" "$1" <<'EOF'
@@ -89,7 +110,7 @@ fi
 
 cd "$(mktemp -d)"
 "$AL" grade "$LAB" "$SUB" --results "$RESULTS" --timeout {timeout} --total-timeout {total} \
-  --forbid-import attitude_lab,scipy
+  --jobs 1
 rc=$?
 if [ "$rc" -ge 2 ] || [ ! -s "$RESULTS" ]; then
   fail "The autograder could not grade this submission (attitude-lab exit status $rc). \
@@ -133,6 +154,8 @@ def package(lab: LabInfo, dest: str | os.PathLike[str], *, timeout: float = 10.0
                 shutil.copytree(src, proj / part, ignore=ignore)
             elif src.is_file():
                 shutil.copy2(src, proj / part)
+        lock = dest / "requirements.lock"
+        lock.write_text(lock_text(), encoding="utf-8")
         setup = dest / "setup.sh"
         setup.write_text(SETUP_SH.format(lab=lab.id), encoding="utf-8")
         run = dest / "run_autograder"
@@ -142,4 +165,40 @@ def package(lab: LabInfo, dest: str | os.PathLike[str], *, timeout: float = 10.0
             f.chmod(0o755)
     except OSError as e:
         raise UsageError(f"cannot write {dest}: {e.strerror or e}") from None
-    return [setup, run, proj]
+    return [setup, run, lock, proj]
+
+
+_NAME = re.compile(r"^\s*([A-Za-z0-9][A-Za-z0-9._-]*)")
+
+
+def pinned_requirements(project: str = "attitude-lab") -> list[str]:
+    """``name==version`` for every package ``project`` needs (recursively), as installed.
+
+    Optional extras (``test``) are left out; a requirement that is not installed here (one
+    for another platform) is skipped.
+    """
+    seen: dict[str, str] = {}
+    todo = list(metadata.requires(project) or [])
+    while todo:
+        req = todo.pop()
+        if "extra ==" in req.replace('"', "").replace("'", ""):
+            continue
+        m = _NAME.match(req)
+        if not m:
+            continue
+        key = re.sub(r"[-_.]+", "-", m.group(1)).lower()
+        if key in seen:
+            continue
+        try:
+            dist = metadata.distribution(key)
+        except metadata.PackageNotFoundError:
+            continue
+        seen[key] = f"{dist.metadata['Name']}=={dist.version}"
+        todo.extend(dist.requires or [])
+    return sorted(seen.values(), key=str.lower)
+
+
+def lock_text() -> str:
+    """The ``requirements.lock`` of a Gradescope package."""
+    return ("# Exact versions of attitude-lab's dependencies, as installed where this "
+            "autograder was packaged\n" + "\n".join(pinned_requirements()) + "\n")
