@@ -497,3 +497,16 @@ def test_unsafe_same_user_is_refused_unless_given(grading_user, tmp_path):
     allowed = _as_user(grading_user, sub, ["uid"], unsafe=True, path=str(nowhere))
     assert allowed["mode"] == "unsafe" and "GRADER'S OWN USER" in allowed["describe"]
     assert allowed["results"]["uid"] == grading_user["pw"].pw_uid
+
+
+# ---- 10. a limit too small to start is named as such -------------------------------------
+
+@pytest.mark.parametrize("memory_mb", [1, 64])
+def test_memory_limit_too_small_to_start_is_named(tmp_path, memory_mb):
+    sub = tmp_path / "ok.py"
+    sub.write_text("def f():\n    return 1.0\n")
+    with Sandbox(sub, Limits(memory_mb=memory_mb)) as box:
+        info = box.start()
+    assert not info.ok and info.failure is not None and info.failure.kind == "limit"
+    assert "too small to start Python" in info.failure.message
+    assert "--memory" in info.failure.message and "sys.exit" not in info.failure.message

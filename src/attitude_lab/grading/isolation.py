@@ -471,6 +471,19 @@ class Cgroup:
                     os.kill(p, signal.SIGKILL)
             time.sleep(0.005)
 
+    def memory_failures(self) -> int:
+        """How often the group hit its memory limit (v1 ``failcnt``, v2 ``max`` events)."""
+        try:
+            if self.kind == "v1":
+                return int((self.dirs[0] / "memory.failcnt").read_text())
+            for line in (self.dirs[0] / "memory.events").read_text().splitlines():
+                key, _, val = line.partition(" ")
+                if key == "max":
+                    return int(val)
+        except (OSError, ValueError):
+            pass
+        return 0
+
     def memory_peak(self) -> int:
         """Largest memory use of the whole group so far, bytes (0 when unknown)."""
         name = "memory.max_usage_in_bytes" if self.kind == "v1" else "memory.peak"

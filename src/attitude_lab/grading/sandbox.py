@@ -52,6 +52,8 @@ from attitude_lab.grading.protocol import (
 from attitude_lab.grading.student_env import student_env
 
 STREAM_LIMIT = 16 * 1024
+# Python with NumPy needs about 100 MiB of address space before any student code runs
+MIN_MEMORY_MB = 128
 
 
 @dataclass(frozen=True)
@@ -336,6 +338,12 @@ class Sandbox:
                 "budget", "the grading time budget for this submission is used up"))
             self.import_info = info
             return info
+        if self.limits.memory_mb < MIN_MEMORY_MB:
+            info = ImportInfo(ok=False, failure=WorkerError(
+                "limit", f"the memory limit ({self.limits.memory_mb} MiB) is too small to "
+                f"start Python with NumPy: give --memory {MIN_MEMORY_MB} or more"))
+            self.import_info = info
+            return info
         if self.isolation.mode == "unsafe":
             _become_subreaper()
         self._prepare()
@@ -376,6 +384,11 @@ class Sandbox:
             hello = self._read_frame(min(self.limits.import_timeout, self._time_left()),
                                      what="starting Python and importing your file")
         except WorkerError as f:
+            if f.kind == "died" and self._cgroup is not None \
+                    and self._cgroup.memory_failures():
+                f = WorkerError("limit", f"the memory limit ({self.limits.memory_mb} MiB) is "
+                                "too small to start Python with NumPy: give a larger "
+                                "--memory")
             self._kill()
             info = ImportInfo(ok=False, failure=f)
             self.import_info = info
@@ -390,10 +403,10 @@ class Sandbox:
                               if isinstance(funcs, list) else [],
                               stdout=text_field(hello, "stdout"),
                               stderr=text_field(hello, "stderr"))
-        elif hello.get("error") == "SandboxError":
+        elif hello.get("error") in ("SandboxError", "LimitTooSmall"):
             self._kill()
-            info = ImportInfo(ok=False, failure=WorkerError(
-                "sandbox", text_field(hello, "message")))
+            kind = "sandbox" if hello.get("error") == "SandboxError" else "limit"
+            info = ImportInfo(ok=False, failure=WorkerError(kind, text_field(hello, "message")))
         else:
             info = ImportInfo(ok=False, error=text_field(hello, "error", 200),
                               message=text_field(hello, "message"),

@@ -43,6 +43,7 @@ import traceback
 
 MAX_OUTPUT_ELEMENTS = 1_000_000  # per call; more is certainly not an answer
 CAPTURE_LIMIT = 4096  # characters of stdout/stderr kept per call
+MIN_ROOM = 16 * 1024 * 1024  # bytes the worker must be able to allocate before student code
 
 
 class _BoundedText(io.TextIOBase):
@@ -354,8 +355,19 @@ def main(argv: list[str]) -> int:
             submission = "/sandbox/submission.py"
         else:
             os.chdir(os.path.dirname(os.path.abspath(submission)))
-        _apply_limits(cfg)
-        _drop_privileges(cfg)
+        # made now: under a limit too small for Python itself, no frame could be built
+        too_small = _encode({"kind": "hello", "ok": False, "error": "LimitTooSmall",
+                             "message": f"the memory limit ({cfg['memory_mb']} MiB) is too "
+                                        "small to run Python with NumPy: give a larger "
+                                        "--memory"}, np)
+        try:
+            _apply_limits(cfg)
+            _drop_privileges(cfg)
+            room = bytearray(MIN_ROOM)  # what the worker needs to serve any request
+            del room
+        except MemoryError:
+            _write_all(resp_fd, too_small)
+            return 3
     except (JailError, OSError) as e:
         _write_all(resp_fd, _encode({"kind": "hello", "ok": False, "error": "SandboxError",
                                      "message": f"the grader could not build the sandbox: "
