@@ -510,3 +510,41 @@ def test_memory_limit_too_small_to_start_is_named(tmp_path, memory_mb):
     assert not info.ok and info.failure is not None and info.failure.kind == "limit"
     assert "too small to start Python" in info.failure.message
     assert "--memory" in info.failure.message and "sys.exit" not in info.failure.message
+
+
+# ---- 11. parallel grading gives the serial marks; a failure costs one row -----------------
+
+def _marks(res) -> list:
+    return [(o.name, o.score, o.status, o.mistake) for o in res.outcomes] + [res.import_problem]
+
+
+def test_jobs_give_the_same_marks_as_one_at_a_time(run04):
+    files = [SUBS / n for n in ("lab04_buggy.py", "lab04_buggy_xyzw.py", "lab04_solution.py",
+                                "hostile_raise.py", "hostile_osexit.py")]
+    files.append(find_lab("04").starter)
+    serial = batch.grade_many(run04, files, FAST, jobs=1)
+    seen = []
+    parallel = batch.grade_many(run04, files, FAST, jobs=2, on_result=seen.append)
+    assert [_marks(r) for r in parallel] == [_marks(r) for r in serial]
+    assert [r.path for r in seen] == [Path(f) for f in files]  # handed over in file order
+
+
+def test_a_dying_grader_process_costs_only_its_file(run04, tmp_path, monkeypatch):
+    """A grader process killed mid-grade (as the OOM killer would) gives that one file a
+    'grader error' row; the others are graded, and no sandbox is left behind."""
+    real = grader.grade
+
+    def fragile(run, path, limits=None, **kw):
+        if Path(path).name == "doomed.py":
+            os.kill(os.getpid(), signal.SIGKILL)
+        return real(run, path, limits, **kw)
+
+    monkeypatch.setattr(batch, "grade", fragile)
+    doomed = tmp_path / "doomed.py"
+    shutil.copy(SUBS / "lab04_buggy.py", doomed)
+    files = [SUBS / "lab04_buggy.py", doomed, SUBS / "lab04_buggy_xyzw.py"]
+    got = batch.grade_many(run04, files, FAST, jobs=2)
+    assert [r.path for r in got] == files
+    assert "grader error" in got[1].import_problem and got[1].score == 0
+    assert got[0].score > 0 and got[2].score > 0 and not got[0].import_problem
+    assert _sandbox_processes() == []

@@ -6,7 +6,10 @@ graded (to print it, and to append its CSV row). With ``jobs > 1`` the files are
 pool of forked grader processes that share the already built checks, so the results are
 the ones serial grading gives; they are handed over in the order of ``files``.
 
-Signals: :func:`interrupts` turns SIGINT, SIGTERM and SIGHUP (unless it is ignored, as under
+A grader process that dies costs only the file it was grading (a "grader error" result);
+a grader exception on one file likewise.
+
+Signals: :func:`interrupts` turns SIGINT, SIGTERM and SIGHUP (unless ignored, as under
 ``nohup``) into :class:`Interrupted`; whatever was running is then killed with everything
 it started, and every sandbox folder removed, before the exception leaves. Pool processes
 clean up their own sandboxes when the pool is terminated, and when the parent dies.
@@ -19,10 +22,12 @@ import multiprocessing
 import os
 import signal
 from collections.abc import Callable, Iterator, Sequence
+from multiprocessing.connection import Connection, wait
 from pathlib import Path
 from typing import Any
 
 from attitude_lab.grading import sandbox
+from attitude_lab.grading.checks import Outcome
 from attitude_lab.grading.grader import GradingRun, SubmissionResult, grade
 from attitude_lab.grading.sandbox import Limits
 
@@ -68,34 +73,132 @@ def interrupts() -> Iterator[None]:
 
 # ---- the pool ------------------------------------------------------------------------------
 
-_RUN: GradingRun | None = None
-_LIMITS: Limits | None = None
+def grader_failure(run: GradingRun, path: str | os.PathLike[str],
+                   error: BaseException | str) -> SubmissionResult:
+    """The result of a submission the grader itself failed on: 0 points, the reason named.
+
+    A bug in the grader or a lab's checks must not lose the rest of a batch; the row says
+    "grader error" so the instructor looks at it.
+    """
+    text = error if isinstance(error, str) else f"{type(error).__name__}: {error}"
+    outcomes = [Outcome(c.name, 0.0, c.points, "error",
+                        f"Not graded: the grader failed on this submission ({text}). "
+                        "Please tell the course staff.", visibility=c.visibility)
+                for c in run.checks]
+    return SubmissionResult(path=Path(path), lab=run.lab.id, seed=run.seed,
+                            outcomes=outcomes, import_problem=f"grader error: {text}")
 
 
-def _pool_init(run: GradingRun, limits: Limits) -> None:
-    """In each forked grader process: the shared run, and clean-up on SIGTERM/parent death."""
-    global _RUN, _LIMITS
-    _RUN, _LIMITS = run, limits
+def _grade_safely(run: GradingRun, path: str, limits: Limits | None) -> SubmissionResult:
+    try:
+        return grade(run, path, limits)
+    except (KeyboardInterrupt, SystemExit):
+        raise
+    except Exception as e:  # a grader bug: one row says so, the batch goes on
+        return grader_failure(run, path, e)
 
+
+def _child(conn: Connection, run: GradingRun, limits: Limits | None) -> None:
+    """A forked grader process: grade what the parent sends until it sends None."""
     def on_term(signum: int, frame: Any) -> None:
         sandbox.close_all()
         os._exit(128 + signum)
 
     signal.signal(signal.SIGTERM, on_term)
     signal.signal(signal.SIGHUP, on_term)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides; it terminates us
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides, and terminates us
     try:
         import ctypes
 
         ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM, 0, 0, 0)  # PDEATHSIG
     except (OSError, AttributeError):  # pragma: no cover
         pass
+    if os.getppid() == 1:  # the parent died before PDEATHSIG was set
+        os._exit(1)
+    while True:
+        try:
+            item = conn.recv()
+        except EOFError:
+            break
+        if item is None:
+            break
+        i, path = item
+        conn.send((i, _grade_safely(run, path, limits)))
+    sandbox.close_all()
+    os._exit(0)
 
 
-def _pool_grade(item: tuple[int, str]) -> tuple[int, SubmissionResult]:
-    i, path = item
-    assert _RUN is not None
-    return i, grade(_RUN, path, _LIMITS)
+class _Pool:
+    """``jobs`` forked grader processes, each fed one file at a time over its own pipe.
+
+    A process that dies (killed by the system) costs only the file it was grading, which
+    gets a "grader error" result, and is replaced. :meth:`terminate` sends SIGTERM to all:
+    each closes its sandboxes first.
+    """
+
+    def __init__(self, run: GradingRun, limits: Limits | None, jobs: int) -> None:
+        self.run, self.limits = run, limits
+        self.ctx = multiprocessing.get_context("fork")
+        self.slots: list[list[Any]] = [self._spawn() for _ in range(jobs)]
+
+    def _spawn(self) -> list[Any]:
+        parent, child = self.ctx.Pipe()
+        proc = self.ctx.Process(target=_child, args=(child, self.run, self.limits),
+                                daemon=True)
+        proc.start()
+        child.close()
+        return [proc, parent, None]  # process, connection, (index, path) being graded
+
+    def imap(self, paths: list[str]) -> Iterator[tuple[int, SubmissionResult]]:
+        todo = list(enumerate(paths))[::-1]
+        busy = 0
+        while todo or busy:
+            for slot in self.slots:
+                if slot[2] is None and todo:
+                    slot[2] = todo.pop()
+                    slot[1].send(slot[2])
+                    busy += 1
+            ready = wait([s[1] for s in self.slots if s[2] is not None]
+                         + [s[0].sentinel for s in self.slots if s[2] is not None])
+            for k, slot in enumerate(self.slots):
+                proc, conn, item = slot
+                if item is None:
+                    continue
+                if conn in ready and conn.poll():
+                    try:
+                        i, res = conn.recv()
+                    except EOFError:
+                        i, res = item[0], None
+                    if res is not None:
+                        slot[2] = None
+                        busy -= 1
+                        yield i, res
+                        continue
+                if proc.sentinel in ready or not proc.is_alive():
+                    proc.join()
+                    busy -= 1
+                    yield item[0], grader_failure(
+                        self.run, item[1], f"its grader process ended (exit {proc.exitcode})")
+                    self.slots[k] = self._spawn()
+
+    def close(self) -> None:
+        for _, conn, _ in self.slots:
+            with contextlib.suppress(OSError, ValueError):
+                conn.send(None)
+        for proc, conn, _ in self.slots:
+            proc.join(timeout=10)
+            conn.close()
+
+    def terminate(self) -> None:
+        for proc, _, _ in self.slots:
+            if proc.is_alive():
+                proc.terminate()
+        for proc, conn, _ in self.slots:
+            proc.join(timeout=10)
+            if proc.is_alive():
+                proc.kill()
+                proc.join()
+            conn.close()
 
 
 def grade_many(run: GradingRun, files: Sequence[str | os.PathLike[str]],
@@ -119,23 +222,21 @@ def grade_many(run: GradingRun, files: Sequence[str | os.PathLike[str]],
     Returns
     -------
     list of SubmissionResult
-        In the order of ``files``.
+        In the order of ``files``. A submission the grader itself failed on has a result
+        that says so (:func:`grader_failure`); the others are unaffected.
     """
     paths = [str(Path(f)) for f in files]
     out: list[SubmissionResult | None] = [None] * len(paths)
     if jobs <= 1 or len(paths) <= 1:
         for i, p in enumerate(paths):
-            res = grade(run, p, limits)
-            out[i] = res
+            out[i] = _grade_safely(run, p, limits)
             if on_result is not None:
-                on_result(res)
+                on_result(out[i])  # type: ignore[arg-type]
         return [r for r in out if r is not None]
-    ctx = multiprocessing.get_context("fork")
-    pool = ctx.Pool(processes=min(jobs, len(paths)), initializer=_pool_init,
-                    initargs=(run, limits))
+    pool = _Pool(run, limits, min(jobs, len(paths)))
     try:
         shown = 0
-        for i, res in pool.imap_unordered(_pool_grade, list(enumerate(paths))):
+        for i, res in pool.imap(paths):
             out[i] = res
             while shown < len(out) and out[shown] is not None:
                 if on_result is not None:
@@ -145,6 +246,4 @@ def grade_many(run: GradingRun, files: Sequence[str | os.PathLike[str]],
     except BaseException:
         pool.terminate()  # SIGTERM: each grader process closes its sandboxes
         raise
-    finally:
-        pool.join()
     return [r for r in out if r is not None]
