@@ -548,3 +548,25 @@ def test_a_dying_grader_process_costs_only_its_file(run04, tmp_path, monkeypatch
     assert "grader error" in got[1].import_problem and got[1].score == 0
     assert got[0].score > 0 and got[2].score > 0 and not got[0].import_problem
     assert _sandbox_processes() == []
+
+
+# ---- 12. nothing a check started runs on into the next ----------------------------------
+
+@pytest.mark.parametrize("mode", ["machine", "root-uid"])
+def test_processes_a_check_left_running_are_killed_before_the_next(tmp_path, mode):
+    iso = _machine() if mode == "machine" else (_root_uid() if ROOT else None)
+    if iso is None or not (iso.own_uid or iso.cgroups):
+        pytest.skip("no uid or cgroup of the submission's own here")
+    sub = tmp_path / "spinner.py"
+    sub.write_text("import os\n\ndef spin():\n    for _ in range(3):\n"
+                   "        if os.fork() == 0:\n            while True:\n                pass\n"
+                   "    return 1.0\n\ndef alive():\n    return float(len([p for p in "
+                   "os.listdir('/proc') if p.isdigit()]))\n")
+    with Sandbox(sub, FAST, isolation=iso) as box:
+        assert box.start().ok
+        _call(box, "spin")
+        assert box.end_check() == 3
+        assert box.end_check() == 0
+        assert _call(box, "alive") >= 1  # the worker itself still serves
+        if iso.namespaces:
+            assert _call(box, "alive") == 1  # alone in its PID namespace

@@ -38,6 +38,7 @@ from pathlib import Path
 from typing import Any
 
 from attitude_lab.grading.isolation import Cgroup, Isolation, allocate_ids, detect, kill_uid
+from attitude_lab.grading.isolation import processes_of as _processes_of
 from attitude_lab.grading.isolation import remove_files_of as _remove_files_of
 from attitude_lab.grading.protocol import (
     MAX_REPLY_BYTES,
@@ -195,6 +196,20 @@ def _preexec(cgroup: Cgroup | None, ids: tuple[int, int] | None) -> Any:
             os.setresuid(uid, uid, uid)
 
     return run
+
+
+def _processes_of_any(cgroup: Cgroup) -> list[int]:
+    """The cgroup's members that are still running (zombies excluded)."""
+    out = []
+    for pid in cgroup.members():
+        try:
+            with open(f"/proc/{pid}/stat", "rb") as f:
+                state = f.read().rsplit(b")", 1)[1].split()[0]
+        except (OSError, IndexError):
+            continue
+        if state not in (b"Z", b"X"):
+            out.append(pid)
+    return out
 
 
 _LIVE: weakref.WeakSet[Sandbox] = weakref.WeakSet()
@@ -416,6 +431,50 @@ class Sandbox:
             self._kill()
         self.import_info = info
         return info
+
+    def _worker_pids(self) -> set[int]:
+        """Host PIDs of the worker itself (and of ``unshare`` holding its namespaces)."""
+        proc = self._proc
+        if proc is None:
+            return set()
+        keep = {proc.pid}
+        if self.isolation.namespaces:
+            try:
+                with open(f"/proc/{proc.pid}/task/{proc.pid}/children") as f:
+                    keep.update(int(x) for x in f.read().split())
+            except (OSError, ValueError):
+                pass
+        return keep
+
+    def end_check(self) -> int:
+        """Kill whatever the submission started besides its worker; return how many.
+
+        Called by the grader between checks, so a process left running by one check cannot
+        steal time from the next one (nor from the grader). Exact where the submission has
+        a cgroup or a uid of its own; nothing to do otherwise.
+        """
+        if self._proc is None:
+            return 0
+        if self._cgroup is None and self.ids is None:
+            return 0
+        keep = self._worker_pids()
+        seen: set[int] = set()
+        end = time.monotonic() + 2.0
+        while time.monotonic() < end:  # until the killed are gone (a fork may race us)
+            if self._cgroup is not None:
+                pids = set(_processes_of_any(self._cgroup))
+            else:
+                pids = set(_processes_of(self.ids[0]))  # type: ignore[index]
+            extra = pids - keep
+            if not extra:
+                break
+            seen |= extra
+            for pid in extra:
+                with contextlib.suppress(ProcessLookupError, PermissionError):
+                    os.kill(pid, signal.SIGKILL)
+            time.sleep(0.002)
+        self.killed += len(seen)
+        return len(seen)
 
     def close(self) -> None:
         """Kill every process of the submission, remove its folder and its cgroup."""

@@ -326,6 +326,17 @@ def _to_arrays(value, np):
     return arr  # np.array(...) is already a fresh C-contiguous copy, 0-d kept 0-d
 
 
+def _reap() -> None:
+    """Collect children the grader killed between checks (as PID 1 we inherit them all)."""
+    while True:
+        try:
+            pid, _ = os.waitpid(-1, os.WNOHANG)
+        except ChildProcessError:
+            return
+        if pid == 0:
+            return
+
+
 def _tb_tail(exc: BaseException, limit: int = 6) -> str:
     try:
         lines = traceback.format_exception(type(exc), exc, exc.__traceback__, limit=-limit)
@@ -416,6 +427,7 @@ def main(argv: list[str]) -> int:
             request = _decode(_read_exact(req_fd, n), np)
         except EOFError:
             return 0
+        _reap()
         results = []
         for call in request["calls"]:
             out, err = _BoundedText(CAPTURE_LIMIT), _BoundedText(CAPTURE_LIMIT)
