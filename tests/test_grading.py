@@ -18,7 +18,7 @@ from attitude_lab.grading import grader
 from attitude_lab.grading.checks import Check, Mistake, evaluate
 from attitude_lab.grading.labs import find_lab
 from attitude_lab.grading.mistakes import MESSAGES
-from attitude_lab.grading.protocol import CallResult, WorkerError, decode_payload
+from attitude_lab.grading.protocol import CallResult, Refused, WorkerError, decode_payload
 from attitude_lab.grading.sandbox import Limits, Sandbox
 
 SUBS = Path(__file__).parent / "lab_submissions"
@@ -39,8 +39,26 @@ def test_decode_plain_arrays():
     assert out["v"].dtype == np.float64 and out["v"].tolist() == [0.0, 1.0, 2.0]
 
 
+_UNPICKLED: list[bool] = []
+
+
+def _unpickled() -> None:
+    _UNPICKLED.append(True)
+
+
+class _Trap:
+    def __reduce__(self):
+        return (_unpickled, ())
+
+
+def test_decode_never_unpickles_an_object_array():
+    out = decode_payload(_payload({"v": {"__array__": 0}},
+                                  [np.array([_Trap(), 1], dtype=object)]))
+    assert not _UNPICKLED
+    assert isinstance(out["v"], Refused) and "objects" in out["v"].reason
+
+
 @pytest.mark.parametrize("payload", [
-    _payload({"v": {"__array__": 0}}, [np.array([object(), 1], dtype=object)]),  # pickle
     _payload({"v": {"__array__": 3}}, [np.zeros(2)]),  # dangling reference
     _payload({"v": 1}, [np.zeros(2)])[:-5],  # truncated blob
     b"\x00\x00\x10\x00{not json",
