@@ -17,10 +17,31 @@ Comparison kinds
     the answer is read as a truth value (non-zero = True) and must equal the expected one.
 A check may instead give ``error_fn(output, case) -> float`` (e.g. reconstruct a matrix
 from returned Euler angles) with ``shape`` for the expected output shapes.
+
+What the student's code returns is never trusted
+--------------------------------------------------
+Replies were validated by :mod:`attitude_lab.grading.protocol` (numbers only, bounded size
+and nesting). :func:`evaluate` then fits every answer to the expected structure (a wrong
+structure, a ragged tuple, an array of 10^7 numbers are each a failed check saying what was
+returned), treats NaN/inf as wrong before any ``error_fn`` sees them, and never lets an
+exception out. :func:`run_loop` validates each answer against the
+:attr:`LoopCheck.reply_shape` before the simulation sees it. Values are printed with as
+many decimals as the check's tolerance needs (:func:`digits_for`); what the student's code
+printed or raised is fenced (``"│ "`` lines, truncated) as theirs.
+
+Grader errors
+-------------
+An exception in the lab's own code (an ``error_fn`` on a well-formed finite answer, a
+``simulate`` given only validated answers) is a bug for the instructor, not a mistake of the
+student: the check gets status ``"error"``, no points, mistake ``"grader_error"`` and
+feedback starting with ``"grader error: "`` (:func:`grader_error`); it shows in the text
+output, results.json and the CSV's problems column. A ``Mistake.match`` that raises just
+does not match.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -28,7 +49,7 @@ from typing import Any
 import numpy as np
 
 from attitude_lab.grading import mistakes as _mistakes
-from attitude_lab.grading.protocol import CallResult, WorkerError
+from attitude_lab.grading.protocol import CallResult, WorkerError, describe, fence, one_line
 
 Value = Any  # an array, or a list of arrays (a tuple return)
 
@@ -192,14 +213,26 @@ class Outcome:
 
 # ---- comparison ------------------------------------------------------------------------
 
-def _as_parts(v: Value) -> list[np.ndarray]:
-    if isinstance(v, list):
-        return [np.asarray(p, dtype=np.float64) for p in v]
-    return [np.asarray(v, dtype=np.float64)]
-
-
 def _fit(out: Value, expected: Value) -> tuple[Value | None, str]:
-    """Bring ``out`` to the structure of ``expected``; return (value, problem)."""
+    """Bring ``out`` to the structure of ``expected``; return (value, problem).
+
+    Never raises for anything a student value can be: a value that cannot be read as the
+    expected structure gives a problem that says what it was (:func:`describe`).
+    """
+    try:
+        return _fit_structure(out, expected)
+    except (ValueError, TypeError, IndexError, AttributeError) as e:
+        return None, f"expected {_describe_expected(expected)}, got {describe(out)} ({e})"
+
+
+def _describe_expected(e: Value) -> str:
+    if isinstance(e, list):
+        return f"a tuple of {len(e)} values"
+    shape = np.shape(e)
+    return "a number" if shape == () else f"an array of shape {shape}"
+
+
+def _fit_structure(out: Value, expected: Value) -> tuple[Value | None, str]:
     if isinstance(expected, list):
         parts = out if isinstance(out, list) else None
         if parts is None:
@@ -208,25 +241,25 @@ def _fit(out: Value, expected: Value) -> tuple[Value | None, str]:
             if a.ndim >= 1 and a.shape[0] == len(expected):
                 parts = [a[i] for i in range(len(expected))]
             else:
-                return None, (f"expected a tuple of {len(expected)} values, got an array of "
-                              f"shape {a.shape}")
+                return None, (f"expected a tuple of {len(expected)} values, got "
+                              f"{describe(out)}")
         if len(parts) != len(expected):
-            return None, f"expected a tuple of {len(expected)} values, got {len(parts)}"
+            return None, f"expected a tuple of {len(expected)} values, got {describe(out)}"
         fitted = []
         for i, (o, e) in enumerate(zip(parts, expected, strict=True)):
-            f, problem = _fit(o, e)
+            f, problem = _fit_structure(o, e)
             if problem:
-                return None, f"element {i} of the returned tuple: {problem}"
+                return None, f"value {i + 1} of the returned tuple: {problem}"
             fitted.append(f)
         return fitted, ""
-    if isinstance(out, list):
-        # a tuple of scalars/arrays for an array answer
-        try:
-            out = np.stack([np.asarray(p) for p in out])
-        except ValueError:
-            return None, f"expected one array of shape {np.shape(expected)}, got a tuple"
-    o = np.asarray(out, dtype=np.float64)
     e = np.asarray(expected, dtype=np.float64)
+    if isinstance(out, list):
+        # a tuple of numbers or of equally shaped arrays for one array answer
+        if not all(isinstance(p, np.ndarray) for p in out) or \
+                len({p.shape for p in out}) > 1:
+            return None, f"expected {_describe_expected(expected)}, got {describe(out)}"
+        out = np.stack(out) if out else np.zeros(0)
+    o = np.asarray(out, dtype=np.float64)
     if o.shape != e.shape:
         if o.size == e.size and tuple(s for s in o.shape if s != 1) == \
                 tuple(s for s in e.shape if s != 1):
@@ -234,6 +267,12 @@ def _fit(out: Value, expected: Value) -> tuple[Value | None, str]:
         else:
             return None, f"expected shape {e.shape}, got shape {o.shape}"
     return o, ""
+
+
+def _finite(v: Value) -> bool:
+    if isinstance(v, list):
+        return all(_finite(p) for p in v)
+    return bool(np.all(np.isfinite(v)))
 
 
 def _distance(out: Value, expected: Value, kind: str) -> float:
@@ -252,49 +291,95 @@ def _distance(out: Value, expected: Value, kind: str) -> float:
     return d
 
 
-def _fmt(v: Any) -> str:
+def digits_for(tol: float) -> int:
+    """Decimals printed for values compared at ``tol``: enough that an answer off by more
+    than ``tol`` prints differently from the expected one (6 to 17)."""
+    if not (isinstance(tol, int | float) and math.isfinite(tol) and tol > 0):
+        return 6
+    return int(min(17, max(6, math.ceil(-math.log10(tol)) + 1)))
+
+
+def _fmt(v: Any, digits: int = 6) -> str:
     if isinstance(v, list | tuple):
-        return "(" + ", ".join(_fmt(x) for x in v) + ")"
+        return "(" + ", ".join(_fmt(x, digits) for x in v) + ")"
     if isinstance(v, np.ndarray | float | int | np.generic):
         a = np.asarray(v, dtype=np.float64)
         if a.ndim == 0:
-            return np.format_float_positional(float(a), precision=6, trim="-") \
+            return np.format_float_positional(float(a), precision=digits, trim="-") \
                 if np.isfinite(a) else str(float(a))
-        return np.array2string(a, precision=6, suppress_small=True, max_line_width=90,
-                               separator=", ").replace("\n", "\n      ")
+        return np.array2string(a, precision=digits, suppress_small=True, max_line_width=90,
+                               separator=", ", threshold=64).replace("\n", "\n      ")
     return repr(v)
 
 
-def _fmt_value(v: Any, kind: str) -> str:
+def _fmt_value(v: Any, kind: str, digits: int = 6) -> str:
     if kind == "bool":
         return str(bool(np.all(np.asarray(v) != 0)))
-    return _fmt(v)
+    return _fmt(v, digits)
 
 
-def _fmt_args(args: Sequence[Any], names: Sequence[str] | None = None) -> str:
+def _fmt_args(args: Sequence[Any], names: Sequence[str] | None = None,
+              digits: int = 6) -> str:
     def name(i: int) -> str:
         return names[i] if names is not None and i < len(names) else f"arg{i + 1}"
 
-    return "; ".join(f"{name(i)} = {_fmt(a)}" for i, a in enumerate(args))
+    return "; ".join(f"{name(i)} = {_fmt(a, digits)}" for i, a in enumerate(args))
 
 
 def _call_output(r: CallResult) -> str:
-    text = ""
-    if r.stdout.strip():
-        text += "\n  your code printed:\n    " + r.stdout.strip()[:800].replace("\n", "\n    ")
-    return text
+    """What the call printed, fenced as the student's (see :func:`~.protocol.fence`)."""
+    return (fence(r.stdout, "your code printed:", limit=800)
+            + fence(r.stderr, "your code wrote to stderr:", limit=800))
+
+
+def _raised(r: CallResult) -> str:
+    """The exception a call raised, fenced as the student's (traceback tail)."""
+    text = r.traceback if r.traceback.strip() else f"{r.error}: {r.message}"
+    return fence(text, "your code raised:", keep="tail")
+
+
+GRADER_ERROR = "grader error"
+
+
+def grader_error(name: str, points: float, head: str, what: str, visibility: str = "visible",
+                 outputs: list[Value | None] | None = None) -> Outcome:
+    """The outcome of a check whose own code failed (a bug in the lab's checks or in the
+    grader, not in the student's code): status ``"error"``, no points, feedback starting
+    with ``"grader error: "`` so that instructors can find it (it is also a CSV problem)."""
+    return Outcome(name, 0.0, points, "error",
+                   head + f"{GRADER_ERROR}: {what}. This is a problem in the lab's checks, "
+                   "not in your code: please tell your instructor.",
+                   mistake="grader_error", visibility=visibility, outputs=outputs)
+
+
+def not_graded(check: Check | LoopCheck, reason: str) -> Outcome:
+    """Outcome of a check that was not run (e.g. the file could not be imported)."""
+    head = f"{check.description}\n" if check.description else ""
+    return Outcome(check.name, 0.0, check.points, "error", head + f"Not graded: {reason}.",
+                   visibility=check.visibility)
+
+
+_WORKER_STATUS = {"timeout": "timeout", "died": "crashed", "garbled": "crashed",
+                  "import": "error", "budget": "timeout", "output": "failed"}
 
 
 def evaluate(check: Check, results: list[CallResult] | WorkerError) -> Outcome:
-    """Score one check from the worker's replies (or the failure that replaced them)."""
+    """Score one check from the worker's replies (or the failure that replaced them).
+
+    Never raises for anything in ``results``: unusable values are wrong answers with a
+    message; an exception in the check's own ``error_fn`` is a :func:`grader_error`.
+    """
     head = f"{check.description}\n" if check.description else ""
     if isinstance(results, WorkerError):
-        status = {"timeout": "timeout", "died": "crashed", "garbled": "crashed",
-                  "import": "error", "budget": "timeout"}.get(results.kind, "error")
+        status = _WORKER_STATUS.get(results.kind, "error")
         return Outcome(check.name, 0.0, check.points, status,
                        head + f"No answer: {results.message}.", visibility=check.visibility)
 
     n = len(check.cases)
+    digits = digits_for(check.tol)
+    if len(results) != n:
+        return grader_error(check.name, check.points, head,
+                            f"{len(results)} results for {n} calls", check.visibility)
     errors = [r for r in results if not r.ok]
     if errors and all(r.error == "NotImplementedError" for r in errors) and len(errors) == n:
         return Outcome(check.name, 0.0, check.points, "not_implemented",
@@ -304,48 +389,78 @@ def evaluate(check: Check, results: list[CallResult] | WorkerError) -> Outcome:
         i = next(i for i, r in enumerate(results) if not r.ok)
         r = results[i]
         label = f" ({check.labels[i]})" if check.labels else ""
-        msg = (f"{check.func}() raised {r.error}: {r.message}\n"
-               f"  on {len(errors)} of {n} inputs; first on input {i + 1}{label}: "
-               f"{_fmt_args(check.cases[i], check.arg_names)}")
+        msg = (f"{check.func}() raised {r.error} on {len(errors)} of {n} inputs; first on "
+               f"input {i + 1}{label}: {_fmt_args(check.cases[i], check.arg_names, digits)}")
         if r.error in ("SystemExit", "KeyboardInterrupt"):
             msg += "\n  (do not call sys.exit or exit() in a graded function)"
         if r.error == "MemoryError":
             msg += "\n  (the memory limit was exceeded)"
-        if r.traceback.strip():
-            msg += "\n  traceback (last lines):\n    " + \
-                r.traceback.strip()[-1500:].replace("\n", "\n    ")
-        msg += _call_output(r)
+        msg += _raised(r) + _call_output(r)
         return Outcome(check.name, 0.0, check.points, "error", head + msg,
                        visibility=check.visibility,
                        outputs=[x.value if x.ok else None for x in results])
 
+    outputs = [x.value for x in results]
     fitted: list[Value | None] = []
     errs = np.zeros(n)
+    nonfinite = 0
     for i, (r, e) in enumerate(zip(results, check.expected, strict=True)):
-        f, problem = _fit(r.value, e)
+        if r.problem:
+            f, problem = None, f"it returned {r.problem}"
+        else:
+            f, problem = _fit(r.value, e)
         if problem:
             label = f" ({check.labels[i]})" if check.labels else ""
+            what = "Unusable answer" if r.problem else "Wrong shape"
             return Outcome(check.name, 0.0, check.points, "failed",
-                           head + f"Wrong shape from {check.func}() on input {i + 1}{label}: "
-                           f"{problem}.\n  input: {_fmt_args(check.cases[i], check.arg_names)}"
+                           head + f"{what} from {check.func}() on input {i + 1}{label}: "
+                           f"{problem}.\n  input: "
+                           f"{_fmt_args(check.cases[i], check.arg_names, digits)}"
                            + _call_output(r), mistake="shape", visibility=check.visibility,
-                           outputs=[x.value for x in results])
+                           outputs=outputs)
         fitted.append(f)
-        if check.error_fn is not None:
-            errs[i] = float(check.error_fn(f, i))
+        if not _finite(f):
+            errs[i] = np.inf
+            nonfinite += 1
+        elif check.error_fn is not None:
+            try:
+                errs[i] = float(check.error_fn(f, i))
+            except Exception as ex:  # the lab's own code failed on a well-formed answer
+                return grader_error(check.name, check.points, head,
+                                    f"the check's error_fn raised {type(ex).__name__}: "
+                                    f"{one_line(str(ex))} on input {i + 1}",
+                                    check.visibility, outputs)
         else:
             errs[i] = _distance(f, e, check.kind)
     errs = np.where(np.isnan(errs), np.inf, errs)
     bad = np.flatnonzero(errs > check.tol)
-    outputs = [x.value for x in results]
     if bad.size == 0:
         return Outcome(check.name, check.points, check.points, "passed",
                        head + f"All {n} inputs correct (max error {errs.max():.2g}, "
                        f"tolerance {check.tol:.0e}).", visibility=check.visibility,
                        outputs=outputs)
 
-    # which common mistake explains the wrong answers?
-    found: Mistake | None = None
+    found = _find_mistake(check, fitted, bad)
+    i = int(bad[0])
+    label = f" ({check.labels[i]})" if check.labels else ""
+    msg = f"Wrong on {bad.size} of {n} inputs (max error {errs.max():.3g}, tolerance " \
+          f"{check.tol:.0e})."
+    if nonfinite:
+        msg += f"\n  Your answer holds NaN or inf on {nonfinite} of {n} inputs."
+    if found is not None:
+        msg += f"\n  Likely mistake: {found.message}"
+    msg += (f"\n  First wrong input {i + 1}{label}: "
+            f"{_fmt_args(check.cases[i], check.arg_names, digits)}"
+            f"\n    expected {_fmt_value(check.expected[i], check.kind, digits)}"
+            f"\n    got      {_fmt_value(fitted[i], check.kind, digits)}")
+    msg += _call_output(results[i])
+    return Outcome(check.name, 0.0, check.points, "failed", head + msg,
+                   mistake=found.key if found else "", visibility=check.visibility,
+                   outputs=outputs)
+
+
+def _find_mistake(check: Check, fitted: list[Value | None], bad: np.ndarray) -> Mistake | None:
+    """Which common mistake explains the wrong answers (or None)."""
     mtol = check.mistake_tol if check.mistake_tol is not None else (
         check.tol if check.kind == "bool" else max(100 * check.tol, 1e-6))
     for m in check.mistakes:
@@ -354,11 +469,10 @@ def evaluate(check: Check, results: list[CallResult] | WorkerError) -> Outcome:
             for i in bad:
                 try:
                     hits += bool(fitted[i] is not None and m.match(fitted[i], int(i)))
-                except (ValueError, TypeError, IndexError, FloatingPointError):
+                except Exception:  # a recognizer that cannot read this answer: no match
                     pass
             if hits and hits >= MISTAKE_SHARE * len(bad):
-                found = m
-                break
+                return m
             continue
         cand = [i for i in bad if m.outputs[i] is not None]
         if not cand:
@@ -371,21 +485,8 @@ def evaluate(check: Check, results: list[CallResult] | WorkerError) -> Outcome:
             if _distance(fitted[i], mf, check.kind) <= mtol:
                 hits += 1
         if hits and hits >= MISTAKE_SHARE * len(bad):
-            found = m
-            break
-    i = int(bad[0])
-    label = f" ({check.labels[i]})" if check.labels else ""
-    msg = f"Wrong on {bad.size} of {n} inputs (max error {errs.max():.3g}, tolerance " \
-          f"{check.tol:.0e})."
-    if found is not None:
-        msg += f"\n  Likely mistake: {found.message}"
-    msg += (f"\n  First wrong input {i + 1}{label}: {_fmt_args(check.cases[i], check.arg_names)}"
-            f"\n    expected {_fmt_value(check.expected[i], check.kind)}"
-            f"\n    got      {_fmt_value(fitted[i], check.kind)}")
-    msg += _call_output(results[i])
-    return Outcome(check.name, 0.0, check.points, "failed", head + msg,
-                   mistake=found.key if found else "", visibility=check.visibility,
-                   outputs=outputs)
+            return m
+    return None
 
 
 class StudentCallError(Exception):
@@ -393,6 +494,16 @@ class StudentCallError(Exception):
 
     def __init__(self, result: CallResult) -> None:
         super().__init__(result.error)
+        self.result = result
+
+
+class StudentValueError(Exception):
+    """A student call inside a closed-loop check returned an unusable value (see
+    :attr:`LoopCheck.reply_shape`); ``message`` says what it returned."""
+
+    def __init__(self, message: str, result: CallResult) -> None:
+        super().__init__(message)
+        self.message = message
         self.result = result
 
 
@@ -422,9 +533,21 @@ class LoopCheck:
 
     ``simulate(ask)`` runs a MuJoCo simulation in the grader's process and calls
     ``ask(*args)`` - one round trip to the worker, the student's ``func`` - whenever it
-    needs the student's answer (e.g. a torque every control step); ``ask`` returns the
-    answer as a float64 array (or list of arrays) and raises :class:`StudentCallError` or
-    ``WorkerError``. The check passes when ``LoopResult.error <= tol``.
+    needs the student's answer (e.g. a torque every control step). The check passes when
+    ``LoopResult.error <= tol``.
+
+    Every answer is validated in ``ask`` before ``simulate`` sees it: it must have the
+    shape ``reply_shape`` (size-1 axes are ignored, as in :class:`Check`; a list of shapes
+    for a tuple return; None: one array of any shape) and, with ``reply_finite``, hold
+    finite numbers only. ``ask`` then returns it as a float64 array of exactly that shape
+    (or a list of them). An answer that does not fit, and a call that raised, end the
+    simulation: the check fails with a message naming the call; ``ask`` raises
+    :class:`StudentValueError` / :class:`StudentCallError` / ``WorkerError`` for that, and
+    the outcome is the same even if ``simulate`` catches them. Any OTHER exception raised
+    by ``simulate`` is a bug in the lab's checks (the answers it was given were valid): the
+    outcome is a :func:`grader_error`.
+
+    ``arg_names`` (filled in from the lab's starter) name the arguments in the feedback.
     """
 
     name: str
@@ -436,46 +559,114 @@ class LoopCheck:
     unit: str = ""
     visibility: str = "visible"
     ghost: Ghost | None = None
+    reply_shape: tuple[int, ...] | list[tuple[int, ...]] | None = None
+    reply_finite: bool = True
+    arg_names: list[str] | None = None
+
+
+def _fit_reply(value: Value, shape: tuple[int, ...] | list[tuple[int, ...]] | None
+               ) -> tuple[Value | None, str]:
+    if shape is None:
+        if isinstance(value, list):
+            return None, f"expected one array, got {describe(value)}"
+        return value, ""
+    if isinstance(shape, list):
+        return _fit(value, [np.zeros(s) for s in shape])
+    return _fit(value, np.zeros(shape))
 
 
 def run_loop(check: LoopCheck, call: Callable[[list[dict[str, Any]]], list[CallResult]]
              ) -> Outcome:
-    """Run a :class:`LoopCheck` with ``call`` (the sandbox's request function)."""
+    """Run a :class:`LoopCheck` with ``call`` (the sandbox's request function).
+
+    Never raises for anything the student's function does (see :class:`LoopCheck`).
+    """
     head = f"{check.description}\n" if check.description else ""
     calls = [0]
+    stop: list[BaseException] = []   # the first student failure, even if simulate hides it
+    last_args: list[tuple] = [()]
 
     def ask(*args: Any) -> Value:
+        if stop:  # a simulation that caught our exception and asks again
+            raise stop[0]
         calls[0] += 1
-        (r,) = call([{"func": check.func, "args": list(args), "kwargs": {}}])
+        last_args[0] = args
+        try:
+            (r,) = call([{"func": check.func, "args": list(args), "kwargs": {}}])
+        except WorkerError as f:
+            stop.append(f)
+            raise
         if not r.ok:
-            raise StudentCallError(r)
-        return r.value
+            stop.append(StudentCallError(r))
+            raise stop[0]
+        if r.problem:
+            problem = f"it returned {r.problem}"
+        else:
+            value, problem = _fit_reply(r.value, check.reply_shape)
+            if not problem and check.reply_finite and not _finite(value):
+                problem = f"it returned {_fmt(value)}, not finite numbers"
+            if not problem:
+                return value
+        stop.append(StudentValueError(problem, r))
+        raise stop[0]
 
+    res: Any = None
+    crash: Exception | None = None
     try:
         res = check.simulate(ask)
-    except StudentCallError as e:
-        r = e.result
-        if r.error == "NotImplementedError":
-            return Outcome(check.name, 0.0, check.points, "not_implemented",
-                           head + f"Not implemented: {check.func}() still raises "
-                           "NotImplementedError.", visibility=check.visibility)
-        msg = (f"{check.func}() raised {r.error}: {r.message} (call {calls[0]} of the "
-               "simulation)")
-        if r.traceback.strip():
-            msg += "\n  traceback (last lines):\n    " + \
-                r.traceback.strip()[-1500:].replace("\n", "\n    ")
-        return Outcome(check.name, 0.0, check.points, "error", head + msg,
-                       visibility=check.visibility)
-    except WorkerError as f:
-        status = {"timeout": "timeout", "budget": "timeout"}.get(f.kind, "crashed")
-        return Outcome(check.name, 0.0, check.points, status,
-                       head + f"No answer at call {calls[0]} of the simulation: "
-                       f"{f.message}.", visibility=check.visibility)
-    err = res.error if np.isfinite(res.error) else np.inf
-    passed = bool(err <= check.tol)
-    text = head + res.detail + (f"\n  ({calls[0]} calls of {check.func}(); figure of merit "
-                                f"{err:.3g}{check.unit}, needed <= {check.tol:g}{check.unit})")
-    out = [res.ghost_q] if res.ghost_q is not None else None
+    except (StudentCallError, StudentValueError, WorkerError):
+        pass
+    except Exception as e:
+        crash = e
+    if stop:
+        return _loop_failure(check, head, stop[0], calls[0], last_args[0])
+    if crash is not None:
+        return grader_error(check.name, check.points, head,
+                            f"the simulation raised {type(crash).__name__}: "
+                            f"{one_line(str(crash))} (after {calls[0]} calls of "
+                            f"{check.func}())", check.visibility)
+    try:
+        err = float(res.error)
+        err = err if math.isfinite(err) else math.inf
+        passed = bool(err <= check.tol)
+        text = head + str(res.detail) + (
+            f"\n  ({calls[0]} calls of {check.func}(); figure of merit "
+            f"{err:.3g}{check.unit}, needed <= {check.tol:g}{check.unit})")
+        out = [res.ghost_q] if getattr(res, "ghost_q", None) is not None else None
+    except Exception as e:
+        return grader_error(check.name, check.points, head,
+                            f"the simulation returned {type(res).__name__}, not a LoopResult "
+                            f"({type(e).__name__})", check.visibility)
     return Outcome(check.name, check.points if passed else 0.0, check.points,
                    "passed" if passed else "failed", text, visibility=check.visibility,
                    outputs=out)
+
+
+def _loop_failure(check: LoopCheck, head: str, e: BaseException, n: int,
+                  args: tuple) -> Outcome:
+    digits = 6
+    where = f"call {n} of the simulation"
+    if isinstance(e, WorkerError):
+        status = _WORKER_STATUS.get(e.kind, "crashed")
+        status = "crashed" if status == "error" else status
+        return Outcome(check.name, 0.0, check.points, status,
+                       head + f"No answer at {where}: {e.message}.",
+                       visibility=check.visibility)
+    r = e.result  # type: ignore[attr-defined]
+    inputs = f"\n  input: {_fmt_args(args, check.arg_names, digits)}" if args else ""
+    if isinstance(e, StudentValueError):
+        return Outcome(check.name, 0.0, check.points, "failed",
+                       head + f"Unusable answer from {check.func}() at {where}: "
+                       f"{e.message}.{inputs}" + _call_output(r), mistake="shape",
+                       visibility=check.visibility)
+    if r.error == "NotImplementedError":
+        return Outcome(check.name, 0.0, check.points, "not_implemented",
+                       head + f"Not implemented: {check.func}() still raises "
+                       "NotImplementedError.", visibility=check.visibility)
+    msg = f"{check.func}() raised {r.error} at {where}.{inputs}"
+    if r.error in ("SystemExit", "KeyboardInterrupt"):
+        msg += "\n  (do not call sys.exit or exit() in a graded function)"
+    if r.error == "MemoryError":
+        msg += "\n  (the memory limit was exceeded)"
+    return Outcome(check.name, 0.0, check.points, "error", head + msg + _raised(r)
+                   + _call_output(r), visibility=check.visibility)
