@@ -2,7 +2,8 @@
 ``attitude-lab lab package NN DIR`` (Gradescope) and ``attitude-lab grade NN FILE.py [...]``.
 
 ``grade`` prints per-check results and the score of every file; ``--results`` writes
-Gradescope's ``results.json`` (one file only), ``--csv`` one row per file, ``--record`` a
+Gradescope's ``results.json`` (one file only), ``--csv`` one row per file (appended and
+flushed as soon as that file is graded, so a batch stopped halfway keeps its rows), ``--record`` a
 rerun recording of the student's orientation beside MuJoCo's body (one file only). Student
 code runs in sandboxed worker processes (:mod:`attitude_lab.grading.sandbox`); the grade is
 computed here. Exit status: 0 every file got full marks, 1 some did not, 2 bad usage.
@@ -18,14 +19,15 @@ from typing import Any
 
 
 def register(subparsers: Any) -> None:
-    """Add ``lab`` (with ``list`` and ``start``) and ``grade``."""
+    """Add ``lab`` (with ``list``, ``start`` and ``package``) and ``grade``."""
     lab = subparsers.add_parser("lab", help="list, start or package the lab assignments",
                                 description="Lab assignments built on the handout.")
     sub = lab.add_subparsers(dest="lab_command", metavar="ACTION")
     ls = sub.add_parser("list", help="list the labs")
     ls.set_defaults(func=cmd_list)
     st = sub.add_parser("start", help="copy a lab's starter and README into a folder",
-                        description="Copy the lab's starter.py and README.md into DIR "
+                        description="Copy the lab's starter.py and README.md, and the "
+                        "project's conventions.md that the starter refers to, into DIR "
                         "(default ./lab-NN_topic). Existing files are never overwritten.")
     st.add_argument("lab", metavar="NN", help="lab number, e.g. 01")
     st.add_argument("dir", nargs="?", default=None, metavar="DIR", help="working folder")
@@ -50,7 +52,8 @@ def register(subparsers: Any) -> None:
                     help="submission file(s); a folder means every .py file in it")
     gr.add_argument("--results", metavar="results.json",
                     help="write Gradescope's results.json (one submission)")
-    gr.add_argument("--csv", metavar="grades.csv", help="write one row per submission")
+    gr.add_argument("--csv", metavar="grades.csv",
+                    help="write one row per submission, each as soon as it is graded")
     gr.add_argument("--record", metavar="FILE.rrd",
                     help="write a rerun recording: your orientation as a ghost beside "
                     "MuJoCo's body (one submission)")
@@ -66,7 +69,7 @@ def register(subparsers: Any) -> None:
                     help="top-level packages submissions may not import, e.g. "
                     "attitude_lab,scipy (a deterrent: the import fails with a message)")
     gr.add_argument("-q", "--quiet", action="store_true",
-                    help="one line per check, no feedback text")
+                    help="one line per submission: score, file and the failed checks")
     gr.set_defaults(func=cmd_grade)
 
 
@@ -83,7 +86,9 @@ def cmd_list(args: argparse.Namespace) -> int:
 
 
 def cmd_start(args: argparse.Namespace) -> int:
-    """``lab start NN [DIR]``: copy starter.py and README.md, never overwriting a file."""
+    """``lab start NN [DIR]``: copy starter.py, README.md and conventions.md (the
+    project's ``docs/conventions.md``, which every starter refers to), never overwriting a
+    file."""
     from attitude_lab.errors import UsageError
     from attitude_lab.grading.labs import find_lab
 
@@ -95,7 +100,14 @@ def cmd_start(args: argparse.Namespace) -> int:
         dest.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise UsageError(f"cannot create {dest}: {e.strerror or e}") from None
-    for src in (lab.starter, lab.readme):
+    sources = [lab.starter, lab.readme]
+    conventions = lab.path.parent.parent / "docs" / "conventions.md"
+    if conventions.is_file():
+        sources.append(conventions)
+    else:
+        print(f"note: {conventions} not found; the starter's conventions are in the "
+              "project's docs/conventions.md")
+    for src in sources:
         target = dest / src.name
         if target.exists():
             print(f"kept your {target} (not overwritten)")
@@ -166,24 +178,40 @@ def cmd_grade(args: argparse.Namespace) -> int:
     limits = Limits(call_timeout=args.timeout, total_timeout=args.total_timeout,
                     memory_mb=args.memory, import_timeout=max(20.0, args.timeout),
                     forbidden_imports=forbidden)
-    results = []
-    for f in files:
-        res = grader.grade(run, f, limits)
-        results.append(res)
+    grader.check_limits(limits)   # e.g. --memory 1: say so once, before grading anything
+    csv_log = grader.CsvLog(args.csv, run) if args.csv else None  # header now
+    scores: list[tuple[float, float]] = []
+    first: list[Any] = []
+
+    def on_result(res: Any) -> None:
+        """Each graded submission at once: print it, append its CSV row."""
         print(grader.format_text(run, res, verbose=not args.quiet))
         sys.stdout.flush()
-    if len(results) > 1:
-        full = sum(r.score == r.max_score for r in results)
-        print(f"{len(results)} submissions graded, {full} with full marks (seed {run.seed})")
+        for err in res.grader_errors:
+            print(f"attitude-lab: grader error: {err}", file=sys.stderr)
+        if csv_log is not None:
+            csv_log.add(res)
+        scores.append((res.score, res.max_score))
+        if not first:
+            first.append(res)
+
+    try:
+        for f in files:
+            on_result(grader.grade(run, f, limits))
+    finally:
+        if csv_log is not None:
+            csv_log.close()
+    if len(scores) > 1:
+        full = sum(s == m for s, m in scores)
+        print(f"{len(scores)} submissions graded, {full} with full marks (seed {run.seed})")
     if args.results:
-        grader.write_results(args.results, run, results[0])
+        grader.write_results(args.results, run, first[0])
         print(f"wrote {args.results}")
     if args.csv:
-        grader.write_csv(args.csv, run, results)
         print(f"wrote {args.csv}")
     if args.record:
-        print(_record(args.record, run, results[0]))
-    return 0 if all(r.score == r.max_score for r in results) else 1
+        print(_record(args.record, run, first[0]))
+    return 0 if all(s == m for s, m in scores) else 1
 
 
 def _record(path: str, run: Any, res: Any) -> str:
@@ -202,5 +230,9 @@ def _record(path: str, run: Any, res: Any) -> str:
                            half_size=g.half_size,
                            title=f"Lab {run.lab.id}, check '{check.name}': "
                            f"{outcome.status} ({outcome.score:g}/{outcome.max_score:g}). "
-                           "Gold: MuJoCo. Blue: your orientation.")
+                           "Gold: MuJoCo. Blue: your orientation.",
+                           grading={"lab": run.lab.id, "check": check.name,
+                                    "status": outcome.status, "score": outcome.score,
+                                    "max_score": outcome.max_score, "seed": run.seed,
+                                    "submission": res.path.name})
     raise UsageError(f"lab {run.lab.id} has no orientation check to record")

@@ -9,10 +9,12 @@ used to build the inputs, so a run can be reproduced and hard-coded answers fail
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import os
 import secrets
 import time
+import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -20,9 +22,25 @@ from typing import Any
 import numpy as np
 
 from attitude_lab.errors import UsageError
-from attitude_lab.grading.checks import Check, LoopCheck, Outcome, evaluate, run_loop
+from attitude_lab.grading.checks import (
+    Check,
+    LoopCheck,
+    Outcome,
+    evaluate,
+    grader_error,
+    not_graded,
+    run_loop,
+)
 from attitude_lab.grading.labs import LabInfo, load_checks_module
-from attitude_lab.grading.protocol import WorkerError
+from attitude_lab.grading.protocol import (
+    MAX_SUBMISSION_DECODED_BYTES,
+    CallResult,
+    WorkerError,
+    fence,
+    one_line,
+    scrub_paths,
+    value_nbytes,
+)
 from attitude_lab.grading.sandbox import Limits, Sandbox
 
 
@@ -55,6 +73,8 @@ class SubmissionResult:
     seconds: float = 0.0
     restarts: int = 0
     missing: list[str] = field(default_factory=list)
+    import_summary: str = ""
+    grader_errors: list[str] = field(default_factory=list)
 
     @property
     def score(self) -> float:
@@ -78,7 +98,7 @@ def prepare(lab: LabInfo, seed: int | None = None) -> GradingRun:
     checks = list(module.build_checks(rng))
     params = starter_parameters(lab.starter)
     for c in checks:
-        if isinstance(c, Check) and c.arg_names is None:
+        if c.arg_names is None:
             c.arg_names = params.get(c.func)
     names = [c.name for c in checks]
     if len(set(names)) != len(names):
@@ -101,49 +121,175 @@ def starter_parameters(starter: Path) -> dict[str, list[str]]:
 
 def grade(run: GradingRun, submission: str | os.PathLike[str],
           limits: Limits | None = None) -> SubmissionResult:
-    """Grade one file. Never raises for anything the submission does."""
+    """Grade one file. Never raises for anything the submission does.
+
+    Raises :class:`UsageError` only for a path that is not a ``.py`` file. Any other
+    exception (a bug in the grader or in the lab's checks) becomes a result whose checks
+    are :func:`~attitude_lab.grading.checks.grader_error` outcomes, with the traceback in
+    ``grader_errors``, so that a batch goes on.
+    """
     path = Path(submission)
     if not path.is_file():
         raise UsageError(f"no such submission file: {path}")
     if path.suffix != ".py":
         raise UsageError(f"submission {path} is not a .py file")
     t0 = time.monotonic()
+    try:
+        return _grade(run, path, limits, t0)
+    except Exception as e:
+        what = f"{type(e).__name__}: {one_line(str(e))}"
+        outcomes = [grader_error(c.name, c.points, "", f"grading stopped ({what})",
+                                 c.visibility) for c in run.checks]
+        return SubmissionResult(path=path, lab=run.lab.id, seed=run.seed, outcomes=outcomes,
+                                seconds=time.monotonic() - t0,
+                                grader_errors=[f"{path}: {traceback.format_exc()}"])
+
+
+# What a worker that could not even start Python with NumPy leaves on its stderr.
+_STARTUP_MEMORY_SIGNS = ("MemoryError", "failed to map segment", "Memory allocation",
+                         "Cannot allocate memory", "std::bad_alloc", "out of memory")
+
+
+class _Meter:
+    """``box.call`` for one submission: counts the decoded bytes of every answer against
+    :data:`MAX_SUBMISSION_DECODED_BYTES` and scrubs the grader's paths from relayed text."""
+
+    def __init__(self, call: Any, student_name: str,
+                 budget: int = MAX_SUBMISSION_DECODED_BYTES) -> None:
+        self.call = call
+        self.name = student_name
+        self.budget = budget
+        self.used = 0
+
+    def __call__(self, calls: list[dict[str, Any]]) -> list[CallResult]:
+        if self.used > self.budget:
+            raise WorkerError("output", f"your code has returned more than "
+                              f"{self.budget >> 20} MB of numbers in this submission; the "
+                              "grader reads no more of its answers")
+        results = self.call(calls)
+        for r in results:
+            self.used += value_nbytes(r.value)
+            r.message = scrub_paths(r.message, self.name)
+            r.traceback = scrub_paths(r.traceback, self.name)
+            r.stdout = scrub_paths(r.stdout, self.name)
+            r.stderr = scrub_paths(r.stderr, self.name)
+        return results
+
+
+def _import_problem(info: Any, stderr: str, limits: Limits, name: str) -> tuple[str, str]:
+    """(summary, full text) of a failed start: grader's words, then the student's, fenced."""
+    f = info.failure
+    if f is not None:
+        if f.kind == "died" and any(s in stderr for s in _STARTUP_MEMORY_SIGNS):
+            summary = (f"the grader's memory limit ({limits.memory_mb} MiB, --memory) is "
+                       "too small to start Python with NumPy - not a problem in your file; "
+                       f"the instructor must raise it (e.g. --memory {SAFE_MEMORY_MB})")
+            return summary, summary
+        text = f.message
+        if f.kind == "died":
+            text += fence(scrub_paths(stderr, name), "the process wrote to stderr:",
+                          keep="tail", limit=800)
+        return f.message, text
+    summary = f"{info.error} was raised while importing it"
+    if info.error == "SystemExit":
+        summary += " (your file calls sys.exit/exit() when imported)"
+    detail = scrub_paths(info.traceback if info.traceback.strip()
+                         else f"{info.error}: {info.message}", name)
+    full = summary + fence(detail, "your code raised:", keep="tail") + fence(
+        scrub_paths(info.stdout, name), "your code printed:", limit=800)
+    return f"{info.error}: {one_line(scrub_paths(info.message, name), 100)}", full
+
+
+def _grade(run: GradingRun, path: Path, limits: Limits | None, t0: float) -> SubmissionResult:
+    limits = limits or Limits()
+    name = path.name
     outcomes: list[Outcome] = []
-    import_problem = ""
+    import_problem = import_summary = ""
     missing: list[str] = []
+    errors: list[str] = []
     with Sandbox(path, limits) as box:
         info = box.start()
         if not info.ok:
-            if info.failure is not None:
-                import_problem = info.failure.message
-            else:
-                import_problem = f"{info.error}: {info.message}"
-                if info.error == "SystemExit":
-                    import_problem += " (your file calls sys.exit/exit() when imported)"
-                if info.traceback.strip():
-                    import_problem += "\n" + info.traceback.strip()[-1500:]
-            fail = WorkerError("import", f"your file could not be imported - {import_problem}")
-            outcomes = [evaluate(c, fail) if isinstance(c, Check) else Outcome(
-                c.name, 0.0, c.points, "error", f"No answer: {fail.message}.",
-                visibility=c.visibility) for c in run.checks]
+            box.close()
+            import_summary, import_problem = _import_problem(
+                info, getattr(box, "stream_stderr", ""), limits, name)
+            outcomes = [not_graded(c, "your file could not be imported (see above)")
+                        for c in run.checks]
         else:
             missing = [f for f in run.functions if f not in info.functions]
+            call = _Meter(box.call, name)
             for c in run.checks:
-                if isinstance(c, LoopCheck):
-                    outcomes.append(run_loop(c, box.call))
-                    continue
-                try:
-                    results: Any = box.call(c.calls())
-                except WorkerError as f:
-                    results = f
-                outcomes.append(evaluate(c, results))
+                outcomes.append(_run_check(c, call, errors, path))
         box.close()
         stdout = info.stdout + box.stream_stdout
         stderr = info.stderr + box.stream_stderr
         restarts = box.restarts
     return SubmissionResult(path=path, lab=run.lab.id, seed=run.seed, outcomes=outcomes,
-                            import_problem=import_problem, stdout=stdout, stderr=stderr,
-                            seconds=time.monotonic() - t0, restarts=restarts, missing=missing)
+                            import_problem=import_problem, import_summary=import_summary,
+                            stdout=scrub_paths(stdout, name), stderr=scrub_paths(stderr, name),
+                            seconds=time.monotonic() - t0, restarts=restarts, missing=missing,
+                            grader_errors=errors)
+
+
+def _run_check(c: Check | LoopCheck, call: _Meter, errors: list[str], path: Path) -> Outcome:
+    """One check, whatever happens (a grader exception becomes a grader-error outcome)."""
+    try:
+        if isinstance(c, LoopCheck):
+            o = run_loop(c, call)
+        else:
+            try:
+                results: Any = call(c.calls())
+            except WorkerError as f:
+                results = f
+            o = evaluate(c, results)
+    except Exception as e:
+        errors.append(f"{path}, check {c.name!r}: {traceback.format_exc()}")
+        head = f"{c.description}\n" if c.description else ""
+        o = grader_error(c.name, c.points, head, f"{type(e).__name__}: {one_line(str(e))}",
+                         c.visibility)
+    if o.mistake == "grader_error" and not any(c.name in e for e in errors):
+        errors.append(f"{path}, check {c.name!r}: {o.feedback.splitlines()[-1]}")
+    if c.ghost is None:
+        o.outputs = None  # kept for --record only: never hold a student's arrays longer
+    return o
+
+
+# ---- the memory limit -------------------------------------------------------------------
+
+SAFE_MEMORY_MB = 512  # comfortably above what Python + NumPy need to start (~128 MiB here)
+
+
+def check_limits(limits: Limits) -> None:
+    """Refuse limits under which no submission could even start (e.g. ``--memory 1``).
+
+    Starts one worker on an empty file with ``limits``. If it fails and a larger memory
+    limit works, raise :class:`UsageError` naming ``--memory`` and a value that works;
+    if the sandbox cannot start Python at all, raise with the sandbox's reason.
+    """
+    import tempfile
+
+    def starts(lim: Limits) -> tuple[bool, str]:
+        with tempfile.TemporaryDirectory(prefix="attitude-lab-probe-") as d:
+            probe = Path(d) / "probe.py"
+            probe.write_text("")
+            with Sandbox(probe, lim) as box:
+                info = box.start()
+                box.close()
+                why = info.failure.message if info.failure is not None else \
+                    f"{info.error}: {info.message}"
+                return info.ok, why
+
+    ok, why = starts(limits)
+    if ok:
+        return
+    for mb in (SAFE_MEMORY_MB, 2048, 8192):
+        if mb <= limits.memory_mb:
+            continue
+        if starts(dataclasses.replace(limits, memory_mb=mb))[0]:
+            raise UsageError(f"--memory {limits.memory_mb} is too small: Python with NumPy "
+                             f"cannot start in the sandbox under {limits.memory_mb} MiB; "
+                             f"--memory {mb} works (default 2048)")
+    raise UsageError(f"the sandbox cannot start Python with NumPy: {why}")
 
 
 # ---- output ------------------------------------------------------------------------------
@@ -152,23 +298,50 @@ def _pts(x: float) -> str:
     return f"{x:g}"
 
 
+_MARKS = {"passed": "PASS", "not_implemented": "TODO", "timeout": "TIME", "crashed": "CRASH",
+          "error": "ERROR", "failed": "FAIL"}
+
+
 def format_text(run: GradingRun, res: SubmissionResult, *, verbose: bool = True) -> str:
-    """Per-check results and the score, as printed by ``attitude-lab grade``."""
-    lines = [f"Lab {run.lab.id} - {run.title}: {res.path}  (seed {run.seed})"]
+    """Per-check results and the score, as printed by ``attitude-lab grade``.
+
+    With ``verbose=False`` one line per submission: score, file, the failed checks. Text
+    from the student's code only ever appears fenced (``"│ "`` lines), so the only line
+    starting with "Score:" is the grader's.
+    """
+    shown = one_line(str(res.path), 200)
+    if not verbose:
+        return quiet_line(res)
+    lines = [f"Lab {run.lab.id} - {run.title}: {shown}  (seed {run.seed})"]
     if res.import_problem:
-        lines.append(f"  Your file could not be imported: {res.import_problem}")
+        lines.append("  Your file could not be imported: " + res.import_problem
+                     .replace("\n", "\n  "))
     if res.missing:
         lines.append("  Missing functions: " + ", ".join(res.missing))
-    marks = {"passed": "PASS", "not_implemented": "TODO", "timeout": "TIME",
-             "crashed": "CRASH", "error": "ERROR", "failed": "FAIL"}
     for o in res.outcomes:
-        lines.append(f"  [{marks.get(o.status, o.status.upper()):5}] {o.name}  "
+        lines.append(f"  [{_MARKS.get(o.status, o.status.upper()):5}] {o.name}  "
                      f"{_pts(o.score)}/{_pts(o.max_score)}")
-        if verbose and not o.passed:
+        if verbose and not o.passed and not res.import_problem:
             lines.extend("          " + ln for ln in o.feedback.splitlines())
     lines.append(f"  Score: {_pts(res.score)}/{_pts(res.max_score)}  "
                  f"({res.seconds:.1f} s)")
     return "\n".join(lines)
+
+
+def quiet_line(res: SubmissionResult, most: int = 3) -> str:
+    """One line for a submission: ``" 7/12  alice.py  failed: a (mistake); b; +2 more"``."""
+    line = f"{_pts(res.score):>5}/{_pts(res.max_score)}  {one_line(str(res.path), 200)}"
+    if res.grader_errors:
+        line += "  GRADER ERROR"
+    if res.import_problem:
+        return line + "  not imported: " + one_line(res.import_summary, 80)
+    bad = [o.name + (f" ({o.mistake})" if o.mistake else "")
+           + ("" if o.status == "failed" else f" [{o.status}]")
+           for o in res.outcomes if not o.passed]
+    if bad:
+        more = f"; +{len(bad) - most} more" if len(bad) > most else ""
+        line += "  failed: " + "; ".join(bad[:most]) + more
+    return line
 
 
 def gradescope_results(run: GradingRun, res: SubmissionResult) -> dict[str, Any]:
@@ -182,8 +355,7 @@ def gradescope_results(run: GradingRun, res: SubmissionResult) -> dict[str, Any]
         head += f"\nYour file could not be imported: {res.import_problem}"
     if res.missing:
         head += "\nMissing functions: " + ", ".join(res.missing)
-    if res.stdout.strip():
-        head += "\nYour code wrote to stdout:\n" + res.stdout[:2000]
+    head += fence(res.stdout, "Your code wrote to stdout:", limit=2000, indent="")
     return {
         "score": res.score,
         "max_score": res.max_score,
@@ -192,7 +364,8 @@ def gradescope_results(run: GradingRun, res: SubmissionResult) -> dict[str, Any]
         "visibility": "visible",
         "stdout_visibility": "hidden",
         "tests": tests,
-        "extra_data": {"seed": run.seed, "lab": run.lab.id, "restarts": res.restarts},
+        "extra_data": {"seed": run.seed, "lab": run.lab.id, "restarts": res.restarts,
+                       "grader_errors": len(res.grader_errors)},
     }
 
 
@@ -203,28 +376,83 @@ def write_results(path: str | os.PathLike[str], run: GradingRun,
     _atomic_write(Path(path), json.dumps(data, indent=2, allow_nan=False) + "\n")
 
 
+def csv_header(run: GradingRun) -> list[str]:
+    """The CSV's columns: file, score, max, per-check points, seed, seconds, problems."""
+    return ["submission", "score", "max_score", *[c.name for c in run.checks], "seed",
+            "seconds", "problems"]
+
+
+def _cell(text: str) -> str:
+    """A cell a spreadsheet will not run as a formula."""
+    return "'" + text if text[:1] in ("=", "+", "-", "@") else text
+
+
+def csv_row(run: GradingRun, r: SubmissionResult) -> list[Any]:
+    """One submission's CSV row (single-line cells; student text only escaped, in
+    ``problems``)."""
+    problems = []
+    if r.grader_errors:
+        problems.append("grader error: " + one_line(r.grader_errors[0].splitlines()[-1]
+                                                    if r.grader_errors[0] else "", 160))
+    if r.import_problem:
+        problems.append("import: " + one_line(r.import_summary, 160))
+    else:
+        problems += [f"{o.name}: {o.status}" + (f" ({o.mistake})" if o.mistake else "")
+                     for o in r.outcomes if not o.passed]
+    by_name = {o.name: o for o in r.outcomes}
+    points = [_pts(by_name[c.name].score) if c.name in by_name else "" for c in run.checks]
+    return [_cell(one_line(str(r.path), 500)), _pts(r.score), _pts(r.max_score), *points,
+            run.seed, f"{r.seconds:.2f}", "; ".join(problems)]
+
+
+class CsvLog:
+    """The batch CSV, written as the batch is graded.
+
+    The header is written (and flushed to disk) when the log is opened, so an unwritable
+    path fails before any grading; :meth:`add` appends one row per submission and flushes
+    it to disk at once: when the grader is killed halfway, every submission graded so far
+    is in the file, and the file complete at the end is the one :func:`write_csv` writes.
+    """
+
+    def __init__(self, path: str | os.PathLike[str], run: GradingRun) -> None:
+        self.path = Path(path)
+        self.run = run
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._f = open(self.path, "w", encoding="utf-8", newline="")
+        except OSError as e:
+            raise UsageError(f"cannot write {self.path}: {e.strerror or e}") from None
+        self._w = csv.writer(self._f)
+        self._write(csv_header(run))
+
+    def _write(self, row: list[Any]) -> None:
+        try:
+            self._w.writerow(row)
+            self._f.flush()
+            os.fsync(self._f.fileno())
+        except OSError as e:
+            raise UsageError(f"cannot write {self.path}: {e.strerror or e}") from None
+
+    def add(self, res: SubmissionResult) -> None:
+        """Append ``res``'s row now."""
+        self._write(csv_row(self.run, res))
+
+    def close(self) -> None:
+        self._f.close()
+
+    def __enter__(self) -> CsvLog:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
 def write_csv(path: str | os.PathLike[str], run: GradingRun,
               results: list[SubmissionResult]) -> None:
     """One row per submission: file, score, max, per-check points, seed, problems."""
-    rows = []
-    header = ["submission", "score", "max_score", *[c.name for c in run.checks], "seed",
-              "seconds", "problems"]
-    for r in results:
-        problems = []
-        if r.import_problem:
-            problems.append("import: " + r.import_problem.splitlines()[0])
-        problems += [f"{o.name}: {o.status}" + (f" ({o.mistake})" if o.mistake else "")
-                     for o in r.outcomes if not o.passed]
-        rows.append([str(r.path), _pts(r.score), _pts(r.max_score),
-                     *[_pts(o.score) for o in r.outcomes], run.seed, f"{r.seconds:.2f}",
-                     "; ".join(problems)])
-    import io
-
-    buf = io.StringIO()
-    w = csv.writer(buf)
-    w.writerow(header)
-    w.writerows(rows)
-    _atomic_write(Path(path), buf.getvalue())
+    with CsvLog(path, run) as log:
+        for r in results:
+            log.add(r)
 
 
 def _atomic_write(path: Path, text: str) -> None:
@@ -235,4 +463,3 @@ def _atomic_write(path: Path, text: str) -> None:
         os.replace(tmp, path)
     except OSError as e:
         raise UsageError(f"cannot write {path}: {e.strerror or e}") from None
-
