@@ -6,6 +6,9 @@
   ``run``: 0 every check passed (and the re-check agrees), 1 a check failed or the re-check
   disagrees with the stored report, 2 bad input (not a recording, corrupt, truncated, other
   rerun version).
+  A ghost recording (``grade --record``) has no MuJoCo run to re-check: ``inspect`` prints
+  what was graded and recomputes the angle between the student's orientation and MuJoCo's
+  from its float64 data (exit 0: the graded check passed and the recomputation agrees).
 - ``replay FILE.rrd [--web]``: open the native viewer on it, or serve the web viewer on
   127.0.0.1.
 - ``snapshot FILE.rrd -o image.png [--step N]``: a PNG of the recording in its default
@@ -35,7 +38,9 @@ def register(subparsers: Any) -> None:
         "inspect", help="re-check a recording (.rrd) at full precision, print its report",
         description="Read a recording made by `attitude-lab run`, re-run every check on the "
         "float64 MuJoCo data stored in it, print the summary table and say whether it "
-        "agrees with the report stored in the file. No viewer or display is needed.")
+        "agrees with the report stored in the file. For a ghost recording made by "
+        "`attitude-lab grade --record`: what was graded, and the angle errors recomputed "
+        "from its float64 data. No viewer or display is needed.")
     ins.add_argument("file", metavar="FILE.rrd", help="recording to inspect")
     ins.add_argument("--json", default=None, metavar="FILE",
                      help="write the re-check report as JSON")
@@ -148,7 +153,12 @@ def compare_reports(stored: Any, new: Any) -> list[str]:
 def cmd_inspect(args: argparse.Namespace) -> int:
     """``attitude-lab inspect FILE.rrd``."""
     from attitude_lab.cli.summary import print_report
+    from attitude_lab.record import schema as sc
+    from attitude_lab.record.reader import open_recording
 
+    kind, _ = open_recording(args.file)
+    if kind == sc.KIND_GRADE_GHOST:
+        return _inspect_ghost(args)
     console = _console()
     report, stored, props, diffs = recheck(args.file)
     status = props.get("status", "")
@@ -185,6 +195,46 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     return 0 if (report.passed and (agrees or stored is None)) else 1
 
 
+def _inspect_ghost(args: argparse.Namespace) -> int:
+    """``inspect`` of a ``grade --record`` recording: what was graded, errors recomputed."""
+    import numpy as np
+
+    from attitude_lab.record.ghost import angle_errors, read_ghost, usable_rows
+
+    g = read_ghost(args.file)
+    p = g.properties
+    err = angle_errors(g.q_reference, g.q_student)
+    worst = float(err.max()) if err.size else float("nan")
+    stored = float(p.get("max_angle_error_deg", float("nan")))
+    agrees = _same(worst, stored)
+    status = str(p.get("grade_status", "?"))
+    lab, check = p.get("grade_lab", "?"), p.get("grade_check", "?")
+    print(f"{args.file}: grading ghost recording made by attitude-lab "
+          f"{p.get('project_version', '?')} (rerun {p.get('rerun_version', '?')})")
+    print(f"  lab {lab}, check {check!r}: {status} ({p.get('grade_score', '?')}/"
+          f"{p.get('grade_max_score', '?')}), seed {p.get('grade_seed', '?')}, file "
+          f"{p.get('grade_submission', '?')}")
+    n, usable = len(g.time), int(usable_rows(g.q_student).sum())
+    span = f"t = {g.time[0]:.3f} to {g.time[-1]:.3f} s" if n else "no samples"
+    print(f"  MuJoCo's {p.get('body', '?')} and the student's orientation at {n} samples "
+          f"({span}); {usable} usable")
+    if usable:
+        print(f"  angle between them: max {worst:.6g} deg, median "
+              f"{float(np.median(err)):.6g} deg (recomputed from the float64 data: "
+              + ("agrees with the recording" if agrees else
+                 f"DISAGREES with the stored {stored!r}") + ")")
+    if args.json:
+        _write_json(args.json, {"kind": "grade_ghost", "file": str(args.file),
+                                "properties": {k: v for k, v in p.items()
+                                               if isinstance(v, str | int | float | bool)
+                                               and not (isinstance(v, float)
+                                                        and not np.isfinite(v))},
+                                "samples": n, "usable": usable,
+                                "max_angle_error_deg": worst if usable else None,
+                                "agrees_with_recording": agrees})
+    return 0 if (status == "passed" and agrees) else 1
+
+
 def _write_json(path: str, payload: Any) -> None:
     try:
         p = Path(path)
@@ -203,21 +253,21 @@ def _console() -> Any:
 # ------------------------------------------------------------------------ replay, snapshot
 def cmd_replay(args: argparse.Namespace) -> int:
     """``attitude-lab replay FILE.rrd [--web]``."""
-    from attitude_lab.record.reader import read_recording
+    from attitude_lab.record.reader import open_recording
     from attitude_lab.record.viewer import replay
 
-    read_recording(args.file)   # a clear message for a bad file before starting a viewer
+    open_recording(args.file)   # a clear message for a bad file before starting a viewer
     status = replay(args.file, web=args.web, web_port=args.port)
     return 130 if status == 130 else (0 if status == 0 else 1)
 
 
 def cmd_snapshot(args: argparse.Namespace) -> int:
     """``attitude-lab snapshot FILE.rrd -o image.png [--step N]``."""
-    from attitude_lab.record.reader import read_recording
+    from attitude_lab.record.reader import open_recording
     from attitude_lab.record.viewer import snapshot
 
-    rec = read_recording(args.file)
-    recorded = int(rec.properties.get("steps_recorded", 0) or 0)
+    _, props = open_recording(args.file)   # a run or a grading ghost
+    recorded = int(props.get("steps_recorded", 0) or 0)
     step = args.step
     if step is None:
         step = max(recorded - 1, 0)

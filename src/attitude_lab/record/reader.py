@@ -140,6 +140,36 @@ def _read_static(path: Path, reader: Any) -> tuple[dict[str, Any], dict[str, Any
     return props, model
 
 
+def open_recording(path: str | Path) -> tuple[str, dict[str, Any]]:
+    """What kind of attitude-lab recording ``path`` is, and its properties.
+
+    Returns
+    -------
+    (kind, properties)
+        ``kind`` is :data:`~attitude_lab.record.schema.KIND_RUN` (made by ``run`` or
+        ``validate``: a checked MuJoCo run, read with :func:`read_recording`) or
+        :data:`~attitude_lab.record.schema.KIND_GRADE_GHOST` (made by ``grade --record``:
+        read with :func:`attitude_lab.record.ghost.read_ghost`).
+
+    Raises
+    ------
+    RecordingError
+        Not an .rrd file, another rerun version, truncated, corrupt, or not an attitude-lab
+        recording.
+    """
+    path = Path(path)
+    _check_header(path)
+    reader, _ = _open_reader(path)
+    props, model = _read_static(path, reader)
+    kind = props.get(sc.KIND_PROPERTY)
+    if kind == sc.KIND_GRADE_GHOST:
+        return kind, props
+    if kind not in (None, sc.KIND_RUN) or sc.INFO_JSON not in model:
+        raise RecordingError(f"{path}: not an attitude-lab recording (it has no {sc.MODEL} "
+                             f"entity with the model); was it made by another program?")
+    return sc.KIND_RUN, props
+
+
 def read_recording(path: str | Path) -> RecordingContents:
     """Open an attitude-lab .rrd file.
 
@@ -162,6 +192,10 @@ def read_recording(path: str | Path) -> RecordingContents:
     _check_header(path)
     reader, no_footer = _open_reader(path)
     props, model = _read_static(path, reader)
+    if props.get(sc.KIND_PROPERTY) == sc.KIND_GRADE_GHOST:
+        raise RecordingError(f"{path}: a grading ghost recording (made by `attitude-lab "
+                             "grade --record`), not a simulation run; read it with "
+                             "attitude_lab.record.ghost.read_ghost")
     if sc.INFO_JSON not in model:
         raise RecordingError(f"{path}: not an attitude-lab recording (it has no {sc.MODEL} "
                              f"entity with the model); was it made by another program?")

@@ -90,6 +90,17 @@ PROPERTY_ENTITY = "/__properties/" + PROPERTY_NAME
 TIMELINE_STEP = "step"
 TIMELINE_TIME = "sim_time"
 
+#: The ``recording_kind`` property: what made the file. Recordings written before the
+#: property existed are runs.
+KIND_PROPERTY = "recording_kind"
+KIND_RUN = "run"                    # attitude-lab run / validate: a checked MuJoCo run
+KIND_GRADE_GHOST = "grade_ghost"    # attitude-lab grade --record: a student's ghost
+#: Bumped when the ghost layout (see attitude_lab.record.ghost) changes incompatibly.
+GHOST_FORMAT = 1
+GHOST_RAW = "/raw/ghost"
+GHOST_ARCHETYPE = "attitude_lab.GhostSeries"
+GHOST_COMPONENT = "GhostSeries:dense"
+
 RAW_ARCHETYPE = "attitude_lab.MujocoState"
 MODEL_ARCHETYPE = "attitude_lab.ModelInfo"
 INFO_JSON = "ModelInfo:info_json"
