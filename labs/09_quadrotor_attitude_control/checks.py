@@ -140,6 +140,7 @@ def build_checks(rng: np.random.Generator) -> list[Check | LoopCheck]:
     checks.append(LoopCheck(
         name="closed loop: MuJoCo quadrotor recovers from 60-120°, 178° and w < 0 starts",
         func="attitude_torque", simulate=simulate, points=4, tol=SETTLE_DEG, unit="°",
+        reply_shape=(3,),  # validated by the grader before the flight uses a torque
         description="The grader flies the MuJoCo quadrotor for 2 s with your attitude_torque "
                     "every 2 ms (default gains, collective thrust m·g, the project's mixer) "
                     f"from three starts; each must end within {SETTLE_DEG:g}° of level.",

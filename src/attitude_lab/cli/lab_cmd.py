@@ -187,8 +187,8 @@ def cmd_grade(args: argparse.Namespace) -> int:
         """Each graded submission at once: print it, append its CSV row."""
         print(grader.format_text(run, res, verbose=not args.quiet))
         sys.stdout.flush()
-        for err in res.grader_errors:
-            print(f"attitude-lab: grader error: {err}", file=sys.stderr)
+        for err in res.grader_errors:   # a bug for the instructor: summary, traceback
+            print(f"attitude-lab: grader error on {res.path}: {err}", file=sys.stderr)
         if csv_log is not None:
             csv_log.add(res)
         scores.append((res.score, res.max_score))

@@ -205,6 +205,7 @@ class Outcome:
     mistake: str = ""
     visibility: str = "visible"
     outputs: list[Value | None] | None = None  # kept for --record only
+    grader_problem: str = ""  # set by grader_error(): what failed in the check's own code
 
     @property
     def passed(self) -> bool:
@@ -349,7 +350,8 @@ def grader_error(name: str, points: float, head: str, what: str, visibility: str
     return Outcome(name, 0.0, points, "error",
                    head + f"{GRADER_ERROR}: {what}. This is a problem in the lab's checks, "
                    "not in your code: please tell your instructor.",
-                   mistake="grader_error", visibility=visibility, outputs=outputs)
+                   mistake="grader_error", visibility=visibility, outputs=outputs,
+                   grader_problem=what)
 
 
 def not_graded(check: Check | LoopCheck, reason: str) -> Outcome:

@@ -74,7 +74,7 @@ class SubmissionResult:
     restarts: int = 0
     missing: list[str] = field(default_factory=list)
     import_summary: str = ""
-    grader_errors: list[str] = field(default_factory=list)
+    grader_errors: list[str] = field(default_factory=list)  # summary line, then details
 
     @property
     def score(self) -> float:
@@ -142,7 +142,7 @@ def grade(run: GradingRun, submission: str | os.PathLike[str],
                                  c.visibility) for c in run.checks]
         return SubmissionResult(path=path, lab=run.lab.id, seed=run.seed, outcomes=outcomes,
                                 seconds=time.monotonic() - t0,
-                                grader_errors=[f"{path}: {traceback.format_exc()}"])
+                                grader_errors=[f"{what}\n{traceback.format_exc()}"])
 
 
 # What a worker that could not even start Python with NumPy leaves on its stderr.
@@ -243,12 +243,13 @@ def _run_check(c: Check | LoopCheck, call: _Meter, errors: list[str], path: Path
                 results = f
             o = evaluate(c, results)
     except Exception as e:
-        errors.append(f"{path}, check {c.name!r}: {traceback.format_exc()}")
+        what = f"{type(e).__name__}: {one_line(str(e))}"
+        errors.append(f"check {c.name!r}: {what}\n{traceback.format_exc()}")
         head = f"{c.description}\n" if c.description else ""
-        o = grader_error(c.name, c.points, head, f"{type(e).__name__}: {one_line(str(e))}",
-                         c.visibility)
-    if o.mistake == "grader_error" and not any(c.name in e for e in errors):
-        errors.append(f"{path}, check {c.name!r}: {o.feedback.splitlines()[-1]}")
+        o = grader_error(c.name, c.points, head, what, c.visibility)
+    else:
+        if o.grader_problem:
+            errors.append(f"check {c.name!r}: {o.grader_problem}")
     if c.ghost is None:
         o.outputs = None  # kept for --record only: never hold a student's arrays longer
     return o
@@ -392,8 +393,8 @@ def csv_row(run: GradingRun, r: SubmissionResult) -> list[Any]:
     ``problems``)."""
     problems = []
     if r.grader_errors:
-        problems.append("grader error: " + one_line(r.grader_errors[0].splitlines()[-1]
-                                                    if r.grader_errors[0] else "", 160))
+        problems += ["grader error: " + one_line(e.split("\n", 1)[0], 160)
+                     for e in r.grader_errors]
     if r.import_problem:
         problems.append("import: " + one_line(r.import_summary, 160))
     else:

@@ -20,7 +20,8 @@ the grader uses any of it, and an unusable *value* becomes a wrong answer with a
   (:data:`MAX_SUBMISSION_DECODED_BYTES`, :mod:`attitude_lab.grading.grader`);
 - a returned value is an array or a tuple (list) of at most :data:`MAX_VALUE_PARTS` arrays,
   nested at most :data:`MAX_VALUE_DEPTH` levels; lists in the frame hold at most
-  :data:`MAX_LIST_ITEMS` items and the JSON header at most :data:`MAX_HEADER_BYTES`.
+  :data:`MAX_LIST_ITEMS` items, a frame at most :data:`MAX_ARRAYS_PER_FRAME` arrays and its
+  JSON header at most :data:`MAX_HEADER_BYTES`: what a frame costs to decode is bounded.
 
 Only a frame that no worker could have produced by returning a value (bad lengths, bad
 JSON, a dangling array reference) raises :class:`WorkerError` (kind ``"garbled"``).
@@ -52,6 +53,7 @@ MAX_ARRAY_ELEMENTS = 1_000_000          # numbers in one returned array
 MAX_DECODED_BYTES = 32 * 1024 * 1024    # float64 bytes decoded from one frame
 MAX_SUBMISSION_DECODED_BYTES = 256 * 1024 * 1024  # float64 bytes over a whole submission
 MAX_LIST_ITEMS = 4096                   # items of any list in a frame
+MAX_ARRAYS_PER_FRAME = 16384            # arrays decoded from one frame (each costs ~5 µs)
 MAX_STRUCTURE_DEPTH = 20                # nesting of the frame's JSON
 MAX_VALUE_PARTS = 32                    # arrays in one returned tuple
 MAX_VALUE_DEPTH = 4                     # nesting of one returned tuple
@@ -211,6 +213,9 @@ class _Blobs:
 
     def get(self, i: int) -> np.ndarray | Refused:
         if i not in self.cache:
+            if len(self.cache) >= MAX_ARRAYS_PER_FRAME:
+                return Refused(f"more arrays in one reply than the grader reads "
+                               f"({_fmt_count(MAX_ARRAYS_PER_FRAME)})")
             self.cache[i] = self._decode(i)
         return self.cache[i]
 
