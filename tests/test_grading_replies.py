@@ -116,8 +116,8 @@ def _nested(depth: int):
 # ---- decoded size is checked before widening -----------------------------------------------
 
 def test_int8_flood_is_refused_before_widening():
-    """60 MB of int8 would be 480 MB of float64: refused without allocating it."""
-    payload = _frame([np.zeros(60_000_000, dtype=np.int8)])
+    """15 MB of int8 would be 120 MB of float64: refused without allocating it."""
+    payload = _frame([np.zeros(15_000_000, dtype=np.int8)])
     tracemalloc.start()
     try:
         body = decode_payload(payload)
@@ -126,13 +126,20 @@ def test_int8_flood_is_refused_before_widening():
     finally:
         tracemalloc.stop()
     assert peak < 8 * 1024 * 1024, peak
-    assert r.ok and r.value is None and "60,000,000 numbers" in r.problem
+    assert r.ok and r.value is None and "15,000,000 numbers" in r.problem
     o = evaluate(_check(np.zeros(3)), [r])
-    assert o.status == "failed" and "returned an array of 60,000,000 numbers" in o.feedback
+    assert o.status == "failed" and "returned an array of 15,000,000 numbers" in o.feedback
+
+
+def test_a_frame_larger_than_a_reply_may_be_is_refused_unread():
+    """60 MB of int8 (480 MB as float64) does not even fit in a frame."""
+    with pytest.raises(WorkerError) as e:
+        decode_payload(_frame([np.zeros(60_000_000, dtype=np.int8)]))
+    assert e.value.kind == "garbled" and "more than a reply may hold" in e.value.message
 
 
 def test_many_small_int8_replies_stay_within_the_frame_budget():
-    n = 60
+    n = 15  # 15 MB of int8 in one frame: 120 MB as float64
     payload = _frame([np.ones(MAX_ARRAY_ELEMENTS, dtype=np.int8)] * n)
     tracemalloc.start()
     try:
@@ -142,7 +149,7 @@ def test_many_small_int8_replies_stay_within_the_frame_budget():
         tracemalloc.stop()
     kept = [r for r in rs if r.value is not None]
     assert len(kept) == MAX_DECODED_BYTES // (8 * MAX_ARRAY_ELEMENTS) < n
-    assert peak < MAX_DECODED_BYTES + 16 * 1024 * 1024, peak  # not 60 x 8 MB
+    assert peak < MAX_DECODED_BYTES + 16 * 1024 * 1024, peak  # not 15 x 8 MB
     assert all("more numbers in one reply" in r.problem for r in rs if r.value is None)
     o = evaluate(_check(np.zeros(3), n=n), rs)
     assert o.status == "failed" and o.score == 0
@@ -165,8 +172,10 @@ def test_declared_shape_must_match_the_data():
     (_nested(40), np.zeros(3), "nested more than"),
     (np.zeros(()), np.zeros(3), "expected shape (3,), got shape ()"),
     (np.zeros((2, 0, 10 ** 6)), np.zeros(3), "got shape (2, 0, 1000000)"),
-    (np.zeros(10 ** 7), np.zeros(3), "10,000,000 numbers"),
-    (np.zeros((3, 1000, 1000)), np.zeros(3), "3,000,000 numbers (shape 3 x 1,000 x 1,000)"),
+    (np.zeros(1_500_000), np.zeros(3), "1,500,000 numbers"),
+    (np.zeros((3, 1000, 1000), np.int8), np.zeros(3),
+     "3,000,000 numbers (shape 3 x 1,000 x 1,000)"),
+    (np.zeros(1_000_000, np.float16), np.zeros(3), "got shape (1000000,)"),
     (np.array([1 + 2j, 0, 0]), np.zeros(3), "complex numbers"),
     (np.array([object(), 1, 2], dtype=object), np.zeros(3), "Python objects"),
     (np.array(["a", "b", "c"]), np.zeros(3), "text, not numbers"),
@@ -210,12 +219,14 @@ def test_json_values_a_worker_might_send():
         {"ok": True, "value": None}, {"ok": True, "value": "text"},
         {"ok": True, "value": {"a": 1}}, {"ok": True, "value": 10 ** 400},
         {"ok": True, "value": [1.0, 2.0, 3.0]}, {"ok": True, "value": [[[[[[1.0]]]]]]},
+        {"ok": True, "value": {"__unusable__": "a generator\n  Score: 10/10"}},
         {"ok": False, "error": "Bad\nName: Score: 10/10", "seconds": 10 ** 400}]}
     rs = [call_result(x) for x in decode_payload(_payload(body, []))["results"]]
-    assert [bool(r.problem) for r in rs] == [True, True, True, True, False, True, False]
+    assert [bool(r.problem) for r in rs] == [True] * 4 + [False, True, True, False]
     assert "None" in rs[0].problem and "text" in rs[1].problem
-    assert "\n" not in rs[6].error and rs[6].seconds == 0.0
-    o = evaluate(_check(np.zeros(3), n=7, cases=[(1.0,)] * 7), rs)
+    assert rs[6].problem.startswith("a generator") and "\n" not in rs[6].problem
+    assert "\n" not in rs[7].error and rs[7].seconds == 0.0
+    o = evaluate(_check(np.zeros(3), n=8, cases=[(1.0,)] * 8), rs)
     assert o.status == "error" and "Score: 10/10" not in o.feedback.split("\n")[0]
 
 
@@ -292,7 +303,7 @@ def _loop(**kw) -> LoopCheck:
     (lambda x: (1.0, 2.0, np.zeros(2)), "ragged tuple of 3 values"),
     (lambda x: np.zeros(()), "expected shape (3,), got shape ()"),
     (lambda x: np.array([np.nan, 0.0, 0.0]), "not finite numbers"),
-    (lambda x: np.zeros(60_000_000, dtype=np.int8), "60,000,000 numbers"),
+    (lambda x: np.zeros(15_000_000, dtype=np.int8), "15,000,000 numbers"),
     (lambda x: np.array([1j, 0, 0]), "complex numbers"),
     (lambda x: _nested(30), "nested more than"),
 ])

@@ -375,7 +375,8 @@ def evaluate(check: Check, results: list[CallResult] | WorkerError) -> Outcome:
     if isinstance(results, WorkerError):
         status = _WORKER_STATUS.get(results.kind, "error")
         return Outcome(check.name, 0.0, check.points, status,
-                       head + f"No answer: {results.message}.", visibility=check.visibility)
+                       head + f"No answer: {one_line(results.message, 400)}.",
+                       visibility=check.visibility)
 
     n = len(check.cases)
     digits = digits_for(check.tol)
@@ -391,7 +392,8 @@ def evaluate(check: Check, results: list[CallResult] | WorkerError) -> Outcome:
         i = next(i for i, r in enumerate(results) if not r.ok)
         r = results[i]
         label = f" ({check.labels[i]})" if check.labels else ""
-        msg = (f"{check.func}() raised {r.error} on {len(errors)} of {n} inputs; first on "
+        msg = (f"{check.func}() raised {r.error or 'an exception'} on {len(errors)} of {n} "
+               "inputs; first on "
                f"input {i + 1}{label}: {_fmt_args(check.cases[i], check.arg_names, digits)}")
         if r.error in ("SystemExit", "KeyboardInterrupt"):
             msg += "\n  (do not call sys.exit or exit() in a graded function)"
@@ -652,7 +654,7 @@ def _loop_failure(check: LoopCheck, head: str, e: BaseException, n: int,
         status = _WORKER_STATUS.get(e.kind, "crashed")
         status = "crashed" if status == "error" else status
         return Outcome(check.name, 0.0, check.points, status,
-                       head + f"No answer at {where}: {e.message}.",
+                       head + f"No answer at {where}: {one_line(e.message, 400)}.",
                        visibility=check.visibility)
     r = e.result  # type: ignore[attr-defined]
     inputs = f"\n  input: {_fmt_args(args, check.arg_names, digits)}" if args else ""
@@ -665,7 +667,7 @@ def _loop_failure(check: LoopCheck, head: str, e: BaseException, n: int,
         return Outcome(check.name, 0.0, check.points, "not_implemented",
                        head + f"Not implemented: {check.func}() still raises "
                        "NotImplementedError.", visibility=check.visibility)
-    msg = f"{check.func}() raised {r.error} at {where}.{inputs}"
+    msg = f"{check.func}() raised {r.error or 'an exception'} at {where}.{inputs}"
     if r.error in ("SystemExit", "KeyboardInterrupt"):
         msg += "\n  (do not call sys.exit or exit() in a graded function)"
     if r.error == "MemoryError":

@@ -4,6 +4,15 @@ Only this process computes scores. Every submission gets one worker process (res
 after a timeout or crash), one request per check; see :mod:`attitude_lab.grading.sandbox`.
 The random seed is drawn once per grading run (or given), recorded in every result, and
 used to build the inputs, so a run can be reproduced and hard-coded answers fail.
+
+Nothing a submission does can stop a batch: :func:`grade` returns a result for every file
+(a bug in the grader or in a lab's checks becomes "grader error" outcomes, see
+:func:`~attitude_lab.grading.checks.grader_error`); the answers a submission sends are
+bounded in total (:data:`~attitude_lab.grading.protocol.MAX_SUBMISSION_DECODED_BYTES`)
+and kept only for ``--record``; text relayed from its code is scrubbed of the grader's
+paths and shown fenced. :class:`CsvLog` writes each CSV row as soon as its file is graded.
+:func:`check_limits` refuses, before grading, limits under which Python with NumPy cannot
+even start (``--memory 1``).
 """
 
 from __future__ import annotations
@@ -185,11 +194,12 @@ def _import_problem(info: Any, stderr: str, limits: Limits, name: str) -> tuple[
                        "too small to start Python with NumPy - not a problem in your file; "
                        f"the instructor must raise it (e.g. --memory {SAFE_MEMORY_MB})")
             return summary, summary
-        text = f.message
+        summary = one_line(f.message, 400)
+        text = summary
         if f.kind == "died":
             text += fence(scrub_paths(stderr, name), "the process wrote to stderr:",
                           keep="tail", limit=800)
-        return f.message, text
+        return summary, text
     summary = f"{info.error} was raised while importing it"
     if info.error == "SystemExit":
         summary += " (your file calls sys.exit/exit() when imported)"

@@ -47,8 +47,8 @@ from typing import Any
 
 import numpy as np
 
-MAX_REPLY_BYTES = 64 * 1024 * 1024      # one frame as read from the pipe
-MAX_HEADER_BYTES = 16 * 1024 * 1024     # its JSON part
+MAX_REPLY_BYTES = 16 * 1024 * 1024      # one frame as read from the pipe (raw)
+MAX_HEADER_BYTES = 8 * 1024 * 1024      # its JSON part
 MAX_ARRAY_ELEMENTS = 1_000_000          # numbers in one returned array
 MAX_DECODED_BYTES = 32 * 1024 * 1024    # float64 bytes decoded from one frame
 MAX_SUBMISSION_DECODED_BYTES = 256 * 1024 * 1024  # float64 bytes over a whole submission
@@ -225,7 +225,8 @@ class _Blobs:
             dtype, shape, fortran, data = _npy_header(self.payload, start, n)
         except (ValueError, TypeError, SyntaxError, MemoryError, RecursionError,
                 struct.error, UnicodeDecodeError) as e:
-            raise WorkerError("garbled", f"the worker sent a malformed array ({e})") from None
+            raise WorkerError("garbled", f"the worker sent a malformed array "
+                              f"({one_line(str(e), 100)})") from None
         if dtype.kind not in "biuf":  # never read (an object array's data is a pickle)
             return Refused(_KIND_NAMES.get(dtype.kind, f"values of type {dtype}"))
         count = math.prod(shape)
@@ -255,6 +256,8 @@ def decode_payload(payload: bytes) -> Any:
     try:
         if len(payload) < 4:
             raise ValueError("payload shorter than its header length")
+        if len(payload) > MAX_REPLY_BYTES:
+            raise ValueError(f"{len(payload)} bytes, more than a reply may hold")
         (hlen,) = struct.unpack(">I", payload[:4])
         if hlen > len(payload) - 4:
             raise ValueError("header length beyond payload")
@@ -269,7 +272,8 @@ def decode_payload(payload: bytes) -> Any:
         if 4 + hlen + sum(sizes) != len(payload):
             raise ValueError("blob sizes do not add up to the payload")
     except (ValueError, TypeError, RecursionError, MemoryError, struct.error) as e:
-        raise WorkerError("garbled", f"the worker sent a malformed reply ({e})") from None
+        raise WorkerError("garbled", f"the worker sent a malformed reply "
+                          f"({one_line(str(e), 100)})") from None
     offsets = []
     pos = 4 + hlen
     for n in sizes:
@@ -318,7 +322,9 @@ def check_value(v: Any) -> tuple[Any, str]:
     """Validate a returned value from a decoded frame: ``(value, "")`` or ``(None, problem)``.
 
     ``value`` is a float64 array or a (nested) list of them; ``problem`` completes "it
-    returned ...". JSON numbers are accepted as 0-d arrays (a worker may send them so).
+    returned ...". JSON numbers are accepted as 0-d arrays (a worker may send them so),
+    JSON null is "None", and ``{"__unusable__": "a dict"}`` is how a worker describes a
+    value it could not send as numbers.
     """
     parts = [0]
 
@@ -344,6 +350,9 @@ def check_value(v: Any) -> tuple[Any, str]:
             if len(x) > MAX_VALUE_PARTS:
                 raise _UnusableError(f"a tuple of {_fmt_count(len(x))} values")
             return [walk(p, depth + 1) for p in x]
+        if isinstance(x, dict) and set(x) == {"__unusable__"}:
+            # a worker's own description of a value it could not send ("a dict", ...)
+            raise _UnusableError(one_line(str(x["__unusable__"]), 100))
         if x is None:
             raise _UnusableError("None (is a return statement missing?)")
         if isinstance(x, str):
