@@ -398,6 +398,10 @@ def test_only_the_grader_prints_score_lines(tmp_path):
     _no_forged_score_lines(text, allowed=1)
     assert text.splitlines()[-1].startswith("  Score: 0/10")
     assert re.search(r"│ (\w+\.)?Forged: nope\n", text) and "│   Score: 10/10" in text
+    assert "LinAlgError" in text and 'File "numpy/linalg/' in text  # quat_norm's error
+    body = text.split("\n", 1)[1]  # the header line names the file as given
+    for leak in ("/work/", "site-packages", "attitude-lab-sandbox", "worker.py", "/tmp/"):
+        assert leak not in body, leak
     _no_forged_score_lines(grader.format_text(run, res, verbose=False))
     data = grader.gradescope_results(run, res)
     _no_forged_score_lines(data["output"])

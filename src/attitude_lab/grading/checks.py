@@ -256,6 +256,8 @@ def _fit_structure(out: Value, expected: Value) -> tuple[Value | None, str]:
     e = np.asarray(expected, dtype=np.float64)
     if isinstance(out, list):
         # a tuple of numbers or of equally shaped arrays for one array answer
+        out = [np.asarray(p, dtype=np.float64) if isinstance(p, int | float | np.generic)
+               else p for p in out]
         if not all(isinstance(p, np.ndarray) for p in out) or \
                 len({p.shape for p in out}) > 1:
             return None, f"expected {_describe_expected(expected)}, got {describe(out)}"
