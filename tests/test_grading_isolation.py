@@ -545,8 +545,9 @@ def test_a_dying_grader_process_costs_only_its_file(run04, tmp_path, monkeypatch
     files = [SUBS / "lab04_buggy.py", doomed, SUBS / "lab04_buggy_xyzw.py"]
     got = batch.grade_many(run04, files, FAST, jobs=2)
     assert [r.path for r in got] == files
-    assert "grader error" in got[1].import_problem and got[1].score == 0
-    assert got[0].score > 0 and got[2].score > 0 and not got[0].import_problem
+    assert got[1].score == 0 and "grader process ended" in got[1].grader_errors[0]
+    assert all("grader error" in o.feedback for o in got[1].outcomes)
+    assert got[0].score > 0 and got[2].score > 0 and not got[0].grader_errors
     assert _sandbox_processes() == []
 
 

@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from attitude_lab.grading import sandbox
-from attitude_lab.grading.checks import Outcome
+from attitude_lab.grading.checks import grader_error
 from attitude_lab.grading.grader import GradingRun, SubmissionResult, grade
 from attitude_lab.grading.sandbox import Limits
 
@@ -73,29 +73,16 @@ def interrupts() -> Iterator[None]:
 
 # ---- the pool ------------------------------------------------------------------------------
 
-def grader_failure(run: GradingRun, path: str | os.PathLike[str],
-                   error: BaseException | str) -> SubmissionResult:
-    """The result of a submission the grader itself failed on: 0 points, the reason named.
+def grader_failure(run: GradingRun, path: str | os.PathLike[str], what: str
+                   ) -> SubmissionResult:
+    """The result of a submission whose grader process died: 0 points, the reason named.
 
-    A bug in the grader or a lab's checks must not lose the rest of a batch; the row says
-    "grader error" so the instructor looks at it.
+    It says "grader error" (in every check, the CSV and results.json) so the instructor
+    looks at it; the rest of the batch is unaffected.
     """
-    text = error if isinstance(error, str) else f"{type(error).__name__}: {error}"
-    outcomes = [Outcome(c.name, 0.0, c.points, "error",
-                        f"Not graded: the grader failed on this submission ({text}). "
-                        "Please tell the course staff.", visibility=c.visibility)
-                for c in run.checks]
+    outcomes = [grader_error(c.name, c.points, "", what, c.visibility) for c in run.checks]
     return SubmissionResult(path=Path(path), lab=run.lab.id, seed=run.seed,
-                            outcomes=outcomes, import_problem=f"grader error: {text}")
-
-
-def _grade_safely(run: GradingRun, path: str, limits: Limits | None) -> SubmissionResult:
-    try:
-        return grade(run, path, limits)
-    except (KeyboardInterrupt, SystemExit):
-        raise
-    except Exception as e:  # a grader bug: one row says so, the batch goes on
-        return grader_failure(run, path, e)
+                            outcomes=outcomes, grader_errors=[what])
 
 
 def _child(conn: Connection, run: GradingRun, limits: Limits | None) -> None:
@@ -123,7 +110,7 @@ def _child(conn: Connection, run: GradingRun, limits: Limits | None) -> None:
         if item is None:
             break
         i, path = item
-        conn.send((i, _grade_safely(run, path, limits)))
+        conn.send((i, grade(run, path, limits)))
     sandbox.close_all()
     os._exit(0)
 
@@ -177,8 +164,8 @@ class _Pool:
                 if proc.sentinel in ready or not proc.is_alive():
                     proc.join()
                     busy -= 1
-                    yield item[0], grader_failure(
-                        self.run, item[1], f"its grader process ended (exit {proc.exitcode})")
+                    what = f"its grader process ended (exit status {proc.exitcode})"
+                    yield item[0], grader_failure(self.run, item[1], what)
                     self.slots[k] = self._spawn()
 
     def close(self) -> None:
@@ -223,13 +210,14 @@ def grade_many(run: GradingRun, files: Sequence[str | os.PathLike[str]],
     -------
     list of SubmissionResult
         In the order of ``files``. A submission the grader itself failed on has a result
-        that says so (:func:`grader_failure`); the others are unaffected.
+        that says so (:func:`~attitude_lab.grading.grader.grade` never raises for it, and
+        a grader process that died gives :func:`grader_failure`).
     """
     paths = [str(Path(f)) for f in files]
     out: list[SubmissionResult | None] = [None] * len(paths)
     if jobs <= 1 or len(paths) <= 1:
         for i, p in enumerate(paths):
-            out[i] = _grade_safely(run, p, limits)
+            out[i] = grade(run, p, limits)
             if on_result is not None:
                 on_result(out[i])  # type: ignore[arg-type]
         return [r for r in out if r is not None]
