@@ -169,16 +169,17 @@ def test_sandbox_cwd_is_fresh_and_removed(tmp_path):
     sub.write_text("import os\nimport numpy as np\n"
                    "def where():\n    return np.array([len(os.listdir('.'))], float)\n"
                    "def write():\n    open('x.txt', 'w').write('x')\n    return 1.0\n")
-    before = set(Path(tempfile.gettempdir()).glob("attitude-lab-sandbox-*"))
     with Sandbox(sub, Limits(call_timeout=5)) as box:
         assert box.start().ok
+        folder = box.folder
+        assert folder is not None and folder.is_dir()
+        assert folder.parent == Path(tempfile.gettempdir())
         r = box.call([{"func": "where", "args": [], "kwargs": {}},
                       {"func": "write", "args": [], "kwargs": {}},
                       {"func": "where", "args": [], "kwargs": {}}])
         assert r[0].value.tolist() == [1.0]  # only the copied submission
         assert r[2].value.tolist() == [2.0]
-    after = set(Path(tempfile.gettempdir()).glob("attitude-lab-sandbox-*"))
-    assert after <= before
+    assert not folder.exists() and box.folder is None
     assert not (tmp_path / "x.txt").exists()
 
 

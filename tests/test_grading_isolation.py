@@ -539,7 +539,7 @@ def test_a_dying_grader_process_costs_only_its_file(run04, tmp_path, monkeypatch
             os.kill(os.getpid(), signal.SIGKILL)
         return real(run, path, limits, **kw)
 
-    monkeypatch.setattr(batch, "grade", fragile)
+    monkeypatch.setattr(grader, "grade", fragile)
     doomed = tmp_path / "doomed.py"
     shutil.copy(SUBS / "lab04_buggy.py", doomed)
     files = [SUBS / "lab04_buggy.py", doomed, SUBS / "lab04_buggy_xyzw.py"]

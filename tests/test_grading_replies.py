@@ -495,14 +495,15 @@ def test_csv_rows_are_on_disk_as_soon_as_graded(tmp_path, monkeypatch, capsys):
     real = grader._grade
     seen: list[int] = []
 
-    def grade(run, path, limits, t0):
+    def grade(run, path, limits, t0, isolation=None):
         seen.append(len(out.read_text().splitlines()))  # rows on disk before this file
         if path.name == "s1.py":
             raise RuntimeError("bug in the grader")
-        return real(run, path, limits, t0)
+        return real(run, path, limits, t0, isolation)
 
     monkeypatch.setattr(grader, "_grade", grade)
-    code = main(["grade", "04", str(subs), "--seed", "3", "--csv", str(out), "-q"])
+    code = main(["grade", "04", str(subs), "--seed", "3", "--csv", str(out), "-q",
+                 "--jobs", "1"])
     err = capsys.readouterr().err
     assert code == 1 and seen == [1, 2, 3]
     rows = list(csv.reader(out.open()))
@@ -525,7 +526,7 @@ def test_a_batch_stopped_halfway_keeps_the_rows_graded(tmp_path, monkeypatch):
 
     monkeypatch.setattr(grader, "grade", grade)
     f = str(SUBS / "lab04_buggy.py")
-    assert main(["grade", "04", f, f, f, "--csv", str(out), "-q"]) == 130
+    assert main(["grade", "04", f, f, f, "--csv", str(out), "-q", "--jobs", "1"]) == 130
     rows = list(csv.reader(out.open()))
     assert rows[0][:3] == ["submission", "score", "max_score"] and len(rows) == 3
 
@@ -535,7 +536,8 @@ def test_quiet_prints_one_line_per_submission(capsys):
           "--seed", "3", "-q"])
     lines = capsys.readouterr().out.splitlines()
     graded = [ln for ln in lines if re.match(r"^\s*\d+/10  ", ln)]
-    assert len(graded) == 2 and len(lines) == 3, lines
+    # the isolation header, one line per submission, the summary
+    assert len(graded) == 2 and len(lines) == 4 and lines[0].startswith("Isolation:"), lines
     assert "lab04_buggy.py" in graded[0] and "product_order" in graded[0]
     assert "failed:" in graded[0] and "lab04_buggy_xyzw.py" in graded[1]
 

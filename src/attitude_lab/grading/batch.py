@@ -26,9 +26,9 @@ from multiprocessing.connection import Connection, wait
 from pathlib import Path
 from typing import Any
 
-from attitude_lab.grading import sandbox
+from attitude_lab.grading import grader, sandbox
 from attitude_lab.grading.checks import grader_error
-from attitude_lab.grading.grader import GradingRun, SubmissionResult, grade
+from attitude_lab.grading.grader import GradingRun, SubmissionResult
 from attitude_lab.grading.sandbox import Limits
 
 
@@ -110,7 +110,7 @@ def _child(conn: Connection, run: GradingRun, limits: Limits | None) -> None:
         if item is None:
             break
         i, path = item
-        conn.send((i, grade(run, path, limits)))
+        conn.send((i, grader.grade(run, path, limits)))
     sandbox.close_all()
     os._exit(0)
 
@@ -217,7 +217,7 @@ def grade_many(run: GradingRun, files: Sequence[str | os.PathLike[str]],
     out: list[SubmissionResult | None] = [None] * len(paths)
     if jobs <= 1 or len(paths) <= 1:
         for i, p in enumerate(paths):
-            out[i] = grade(run, p, limits)
+            out[i] = grader.grade(run, p, limits)
             if on_result is not None:
                 on_result(out[i])  # type: ignore[arg-type]
         return [r for r in out if r is not None]

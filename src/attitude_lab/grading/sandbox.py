@@ -309,6 +309,11 @@ class Sandbox:
     def _time_left(self) -> float:
         return self.deadline - time.monotonic()
 
+    @property
+    def folder(self) -> Path | None:
+        """The submission's private folder on the host (None once closed)."""
+        return Path(self._dir) if self._dir is not None else None
+
     def _prepare(self) -> None:
         """The submission's folder (0700, the grader's; or given to its uid) and cgroup."""
         if self._dir is None:
