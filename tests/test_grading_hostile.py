@@ -19,9 +19,10 @@ from attitude_lab.grading.sandbox import Limits
 SUBS = Path(__file__).parent / "lab_submissions"
 FAST = Limits(call_timeout=0.6, import_timeout=4.0, total_timeout=30.0, memory_mb=1536)
 
-# file -> (allowed statuses, a phrase every failing check's feedback must contain)
+# file -> (allowed statuses, a phrase every failing check's feedback - or, for a file that
+# could not be imported, the import problem reported once - must contain)
 HOSTILE = {
-    "hostile_raise.py": ({"error"}, "raised ValueError: nope"),
+    "hostile_raise.py": ({"error"}, "│ ValueError: nope"),
     "hostile_loop.py": ({"timeout"}, "timed out"),
     "hostile_loop_import.py": ({"error"}, "timed out starting Python and importing"),
     "hostile_sysexit.py": ({"error"}, "do not call sys.exit"),
@@ -59,7 +60,7 @@ def test_hostile_submission_scores_nothing(run, name, tmp_path, monkeypatch):
     assert elapsed < FAST.total_timeout + 5
     for o in res.outcomes:
         assert o.status in statuses, (o.name, o.status, o.feedback)
-        assert phrase in o.feedback, (o.name, o.feedback)
+        assert phrase in o.feedback + res.import_problem, (o.name, o.feedback)
     # the grader writes the real results, whatever the submission wrote
     grader.write_results("results.json", run, res)
     data = json.loads(Path("results.json").read_text())
