@@ -1,37 +1,37 @@
-"""Reference solution of lab 02 built from the attitude_lab library (full marks)."""
+"""Lab 02 as a careful student writes it: NumPy only, from eqs. (5)-(6) and the starter."""
 
 import numpy as np
 
-import attitude_lab as al
-
-_R = {"x": al.rot_x, "y": al.rot_y, "z": al.rot_z}
-
 
 def rot_x(angle):
-    return al.rot_x(angle)
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
 
 
 def rot_y(angle):
-    return al.rot_y(angle)
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])  # +s top right (eq. 5)
 
 
 def rot_z(angle):
-    return al.rot_z(angle)
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+_BASIC = {"x": rot_x, "y": rot_y, "z": rot_z}
 
 
 def compose_intrinsic(axes, angles):
-    if len(axes) == 3:
-        return al.matrix_from_euler(angles, axes, intrinsic=True)
+    # each rotation about the axis as already rotated: multiply on the RIGHT (eq. 6)
     R = np.eye(3)
-    for a, t in zip(axes, angles, strict=False):
-        R = R @ _R[a](t)
+    for axis, angle in zip(axes, angles, strict=True):
+        R = R @ _BASIC[axis](angle)
     return R
 
 
 def compose_extrinsic(axes, angles):
-    if len(axes) == 3:
-        return al.matrix_from_euler(angles, axes, intrinsic=False)
+    # each rotation about the fixed axes: multiply on the LEFT
     R = np.eye(3)
-    for a, t in zip(axes, angles, strict=False):
-        R = _R[a](t) @ R
+    for axis, angle in zip(axes, angles, strict=True):
+        R = _BASIC[axis](angle) @ R
     return R
