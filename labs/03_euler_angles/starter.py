@@ -38,9 +38,19 @@ def zyx_from_matrix(R):
     -------
     (yaw, pitch, roll) : tuple of 3 floats
         Radians, with ``matrix_from_zyx(yaw, pitch, roll) == R``. Ranges: yaw and roll in
-        (-π, π], pitch in [-π/2, π/2]. At gimbal lock (pitch = ±90°) yaw and roll turn about
-        the same axis and only their difference (or sum) is defined: set roll = 0 and put
-        the whole rotation into yaw. Beware of rounding pushing sin(pitch) past ±1.
+        (-π, π] (-π is accepted for π, as rounding decides between them), pitch in
+        [-π/2, π/2]; the grader does not reduce your angles modulo 2π.
+
+    Notes
+    -----
+    Gimbal lock is ``|pitch|`` within 1e-7 rad of 90° (the test of ``is_gimbal_locked``).
+    There yaw and roll turn about the same axis and only yaw - roll (at +90°) or yaw + roll
+    (at -90°) is defined: set roll = 0 and put the whole rotation into yaw. Outside it,
+    even 3e-7 rad from ±90°, yaw and roll are defined and the general formulas give them.
+    Within 1e-3 rad of ±90° the grader accepts any angles that reproduce R within 1e-6 rad
+    (setting roll = 0 costs up to 2e-7 rad at the edge of the lock); elsewhere the angles
+    must be right within 1e-9 rad. Beware of rounding pushing sin(pitch) = -R[2, 0] past
+    ±1 (asin then returns NaN).
     """
     raise NotImplementedError
 
@@ -57,7 +67,9 @@ def zxz_from_matrix(R):
     Returns
     -------
     (alpha, beta, gamma) : tuple of 3 floats
-        Radians; alpha and gamma in (-π, π], beta in [0, π].
+        Radians, reproducing R within 1e-9 rad; alpha and gamma in (-π, π] (-π accepted),
+        beta in [0, π]. The grader uses beta between 0.001 and π - 0.001 (away from this
+        sequence's lock at beta = 0 or π).
     """
     raise NotImplementedError
 
@@ -72,6 +84,11 @@ def is_gimbal_locked(R):
     Returns
     -------
     bool
-        True when the pitch of ``R`` is within 1e-6 rad of +90° or -90°.
+        True when the pitch of ``R`` is within 1e-7 rad of +90° or -90°, False otherwise
+        (already 3e-7 rad away). Radians, and mind the tolerances of the tools you use:
+        ``np.isclose(a, b)`` allows ``1e-8 + 1e-5 * |b|``, and ``|sin(pitch)| > 1 - eps``
+        means ``|pitch|`` within ``sqrt(2 eps)`` of 90°. Near ±90° ``asin(-R[2, 0])`` is
+        off by up to ~3e-8 rad (it loses half the digits there) - enough for this test;
+        ``atan2(-R[2, 0], hypot(R[0, 0], R[1, 0]))`` keeps them all.
     """
     raise NotImplementedError

@@ -86,6 +86,33 @@ MESSAGES: dict[str, str] = {
         "your angles are wrong at gimbal lock (pitch = ±90°), where roll and yaw turn about "
         "the same axis and atan2 sees 0/0. Handle that case: set the third angle to 0 and "
         "give the whole rotation to the first."),
+    "gimbal_one_sign": (
+        "you handle gimbal lock at one sign of the pitch only: +90° and -90° are both gimbal "
+        "lock (test |pitch|, not pitch). At +90° only yaw - roll is defined "
+        "(R = Rz(yaw - roll) Ry(+90°)), at -90° only yaw + roll (R = Rz(yaw + roll) "
+        "Ry(-90°)): with roll = 0, yaw takes that combination, so the formula for yaw "
+        "differs between the two signs unless you write it with entries that work for both "
+        "(e.g. atan2(-R[0, 1], R[1, 1]))."),
+    "gimbal_never": (
+        "you never report gimbal lock, not even at pitch = ±90° exactly. Compare |pitch| "
+        "with π/2 in radians (not 90), within the documented tolerance rather than with ==: "
+        "rounding moves the computed pitch by up to ~3e-8 rad there (asin near ±1), and "
+        "without a clip asin returns NaN, which compares False."),
+    "gimbal_tolerance": (
+        "your gimbal-lock test uses the wrong tolerance: lock is |pitch| within 1e-7 rad of "
+        "90°, so poses 3e-7 rad or more away are NOT locked (their yaw and roll are well "
+        "defined) and poses 1e-9 rad away are. np.isclose(pitch, π/2) allows 1.6e-5 rad "
+        "(its default rtol=1e-5 is relative to π/2); |sin(pitch)| > 1 - ε allows "
+        "sqrt(2ε) rad (ε = 1e-5: 4.5e-3 rad); an exact == misses rounded poses."),
+    "atan": (
+        "an angle is off by exactly π (180°) where its cosine is negative: np.arctan(y / x) "
+        "only returns angles in (-π/2, π/2) and loses the quadrant (and fails for x = 0). "
+        "Use np.arctan2(y, x), which uses the signs of both."),
+    "tolerance": (
+        "your test does not use the documented tolerance: it accepts values just outside "
+        "it (or rejects values just inside). np.isclose and np.allclose add rtol * |b| "
+        "(rtol = 1e-5 by default) to atol: pass rtol=0, or compare "
+        "np.max(np.abs(a - b)) <= tol yourself."),
     "range": (
         "your angles are outside the documented ranges (first and third in (-π, π], middle "
         "in [-π/2, π/2] for Tait-Bryan and [0, π] for classic sequences)."),
