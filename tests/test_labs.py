@@ -24,7 +24,9 @@ LIMITS = Limits(call_timeout=20.0, import_timeout=20.0, total_timeout=120.0)
 BUGGY = {
     "01": {"lab01_buggy.py": {"rotation_from_axes": "transposed",
                               "world_to_body": "transposed",
-                              "is_rotation_matrix": "reflection_accepted"}},
+                              "is_rotation_matrix": "reflection_accepted"},
+           "lab01_det_only.py": {"is_rotation_matrix": "no_orthogonality_check"},
+           "lab01_allclose.py": {"is_rotation_matrix": "tolerance"}},
     "02": {"lab02_buggy.py": {"rot_y": "transposed",
                               "compose_intrinsic: gimbal": "intrinsic_extrinsic",
                               "compose_intrinsic: all": "intrinsic_extrinsic"}},

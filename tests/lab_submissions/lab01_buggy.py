@@ -24,4 +24,4 @@ def relative_rotation(R_world_a, R_world_b):
 
 
 def is_rotation_matrix(R):
-    return bool(np.allclose(R.T @ R, np.eye(3), atol=1e-9))  # no determinant check
+    return bool(np.max(np.abs(R.T @ R - np.eye(3))) <= 1e-9)  # no determinant check
