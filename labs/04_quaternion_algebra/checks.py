@@ -29,15 +29,33 @@ def _mul(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     return al.quat_multiply(p, q)
 
 
+# Fixed inputs, the same on every run besides the random ones: generic 4-vectors of norms
+# far from 1 (tiny and large included) with distinct non-zero components and non-parallel
+# vector parts, so that every recognised mistake shows, and ones with w < 0.
+FIXED_P = np.array([[1.0, 2.0, 3.0, 4.0], [-0.5, 0.3, -0.8, 0.1], [0.2, -1.5, 0.7, 2.5],
+                    [-3.0, -1.0, 0.5, 2.0], [0.01, -0.02, 0.03, 0.005],
+                    [30.0, -70.0, 15.0, -25.0]])
+FIXED_Q = np.array([[0.5, -1.5, 2.0, 0.3], [2.0, 1.0, -1.0, 0.5], [-1.2, 0.4, 2.2, -0.6],
+                    [0.6, 2.4, -1.8, -0.2], [-4.0, 1.0, 0.25, 3.0], [0.01, 0.03, -0.02,
+                                                                     0.05]])
+# gimbal joint angles (yaw, pitch, roll) of fixed poses
+FIXED_GIMBAL = np.array([[0.4, -1.1, 2.3], [-2.9, 2.7, -0.3], [1.3, np.pi / 2, 0.6],
+                         [2.2, -0.4, -2.6]])
+
+
 def build_checks(rng: np.random.Generator) -> list[Check]:
     checks = []
     sw = samples.gimbal_sweep(rng, n_samples=40)
-    qo, qm = sw["q_world_outer"], sw["q_world_middle"]
-    q_om = al.quat_multiply(al.quat_conjugate(qo), qm)  # the middle ring relative to outer
-    labels = [f"MuJoCo gimbal at t = {t:.2f} s" for t in sw["time"]]
+    fp = samples.gimbal_poses(FIXED_GIMBAL)
+    n_sw = len(sw["time"])
+    qo = np.concatenate([sw["q_world_outer"], fp["q_world_outer"]])
+    qm = np.concatenate([sw["q_world_middle"], fp["q_world_middle"]])
+    labels = [f"MuJoCo gimbal at t = {t:.2f} s" for t in sw["time"]] + \
+        [f"gimbal posed at joint angles {np.round(a, 3).tolist()}" for a in FIXED_GIMBAL]
     # the MuJoCo product: relative pose from the model's pitch hinge, so it is exact
     q_om_mj = samples.mju_axis_angle_to_quat(np.tile([0.0, 1.0, 0.0], (len(qo), 1)),
-                                             sw["angles"][:, 1])
+                                             np.concatenate([sw["angles"][:, 1],
+                                                             FIXED_GIMBAL[:, 1]]))
     checks.append(Check(
         name="quat_multiply: gimbal ring chain vs MuJoCo xquat (eq. 12)", func="quat_multiply",
         cases=cases(qo, q_om_mj), expected=rows(qm), points=2, tol=1e-9, kind="quat",
@@ -48,14 +66,15 @@ def build_checks(rng: np.random.Generator) -> list[Check]:
                   Mistake("xyzw_order", rows(_xyzw(_mul)(qo, q_om_mj)))],
         ghost=Ghost(body="middle", time=sw["time"], q_world_body=qm,
                     p_world_body=sw["p_world_center"], half_size=(0.16, 0.16, 0.01),
-                    to_quat=lambda outs: quats_from_outputs(outs, quat_of_quat))))
-    del q_om
+                    to_quat=lambda outs: quats_from_outputs(outs[:n_sw], quat_of_quat))))
 
     # exact algebra on non-unit quaternions vs mju_mulQuat
     p = rng.normal(size=(30, 4)) * rng.uniform(0.2, 3.0, size=(30, 1))
     q = rng.normal(size=(30, 4)) * rng.uniform(0.2, 3.0, size=(30, 1))
     p[:4] = np.eye(4)  # 1, i, j, k
     q[:4] = np.eye(4)[[1, 2, 3, 1]]
+    p = np.concatenate([p, np.eye(4)[[1, 2, 3, 3]], FIXED_P, FIXED_Q])
+    q = np.concatenate([q, np.eye(4)[[2, 3, 1, 2]], FIXED_Q, FIXED_P])
     pq = samples.mju_mul_quat(p, q)
     checks.append(Check(
         name="quat_multiply: non-unit quaternions and i, j, k vs mju_mulQuat",
@@ -65,7 +84,7 @@ def build_checks(rng: np.random.Generator) -> list[Check]:
         mistakes=[Mistake("product_order", rows(samples.mju_mul_quat(q, p))),
                   Mistake("xyzw_order", rows(_xyzw(_mul)(p, q)))]))
 
-    pm = rng.normal(size=(20, 4))
+    pm = np.concatenate([rng.normal(size=(20, 4)), FIXED_P, FIXED_Q])
     Q = al.quat_product_matrix(pm)
     Qr = np.stack([np.stack([al.quat_multiply(np.eye(4)[j], pi) for j in range(4)], axis=1)
                    for pi in pm])  # the matrix of q -> q ⊗ p
@@ -78,9 +97,13 @@ def build_checks(rng: np.random.Generator) -> list[Check]:
                           "first column is p itself."),
                   Mistake("transposed", rows(np.swapaxes(Q, 1, 2)),
                           message="your Q(p) is transposed: Q(p) @ [1, 0, 0, 0] must be p "
-                          "(its first COLUMN is p, eq. 14).")]))
+                          "(its first COLUMN is p, eq. 14)."),
+                  Mistake("xyzw_order", rows(np.roll(np.roll(
+                      al.quat_product_matrix(np.roll(pm, 1, axis=1)), -1, axis=1), -1,
+                      axis=2)))]))
 
-    qc = np.concatenate([random_quats(rng, 10), rng.normal(size=(10, 4)) * 2])
+    qc = np.concatenate([random_quats(rng, 10), rng.normal(size=(10, 4)) * 2, FIXED_P,
+                         FIXED_Q])
     conj = al.quat_conjugate(qc)
     checks.append(Check(
         name="quat_conjugate (eq. 11)", func="quat_conjugate", cases=cases(qc),
@@ -91,16 +114,19 @@ def build_checks(rng: np.random.Generator) -> list[Check]:
                           "same ROTATION as q* but not the conjugate."),
                   Mistake("xyzw_order", rows(_xyzw(al.quat_conjugate)(qc)))]))
 
-    qn = rng.normal(size=(20, 4)) * rng.uniform(0.1, 5, size=(20, 1))
+    qn = np.concatenate([rng.normal(size=(20, 4)) * rng.uniform(0.1, 5, size=(20, 1)),
+                         FIXED_P, FIXED_Q])
     norms = al.quat_norm(qn)
     checks.append(Check(
         name="quat_norm (eq. 15)", func="quat_norm", cases=cases(qn), expected=list(norms),
-        points=1, tol=1e-12, description="||q|| of non-unit quaternions.",
+        points=1, tol=1e-12, description="||q|| of non-unit quaternions (norms from 0.04 "
+                                         "to 83).",
         mistakes=[Mistake("squared", list(norms ** 2), message="you returned ||q||², the "
                           "squared norm; take the square root (eq. 15).")]))
 
     qi = rng.normal(size=(20, 4)) * rng.uniform(0.2, 4, size=(20, 1))
     qi[:3] = random_quats(rng, 3)
+    qi = np.concatenate([qi, FIXED_P, FIXED_Q])
     inv = al.quat_inverse(qi)
     n2 = np.sum(qi ** 2, axis=1, keepdims=True)
     checks.append(Check(
@@ -108,5 +134,6 @@ def build_checks(rng: np.random.Generator) -> list[Check]:
         cases=cases(qi), expected=rows(inv), points=2, tol=1e-12,
         description="q⁻¹ with q ⊗ q⁻¹ = [1, 0, 0, 0] for quaternions of any non-zero norm.",
         mistakes=[Mistake("conjugate_not_inverse", rows(al.quat_conjugate(qi))),
-                  Mistake("divided_by_norm", rows(al.quat_conjugate(qi) / np.sqrt(n2)))]))
+                  Mistake("divided_by_norm", rows(al.quat_conjugate(qi) / np.sqrt(n2))),
+                  Mistake("xyzw_order", rows(_xyzw(al.quat_inverse)(qi)))]))
     return checks

@@ -4,10 +4,17 @@
 World coordinates of body-fixed points are MuJoCo's ``site_xpos - xpos`` on the tumbling
 ``free_body``; the gimbal rings give successive rotations about rotating axes; MuJoCo's
 ``mju_rotVecQuat`` and ``mju_euler2Quat`` (uppercase = fixed axes) give the rest.
+
+Besides the random draws every check has fixed inputs, the same on every run, on which each
+recognised mistake shows (generic orientations, some with w < 0, half turns). The erratum is
+for the student to find: no check name, description or README line before a wrong answer
+says which equation it is; the feedback on the wrong answer (``eq19_literal``) explains it.
+Scalar-last (x, y, z, w) code is recognised in every check (``xyzw_order``).
 """
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 
 import attitude_lab as al
@@ -22,6 +29,23 @@ FUNCTIONS = ["rotate_vector", "body_to_world", "world_to_body", "compose_body_ax
 _AXES = {"x": np.array([1.0, 0, 0]), "y": np.array([0, 1.0, 0]), "z": np.array([0, 0, 1.0])}
 
 
+# Fixed orientations (w, x, y, z): generic ones (two with w < 0), half turns (w = 0), 90°
+# about z; and fixed vectors.
+FIXED_Q = np.array([[0.8, 0.2, -0.4, 0.4], [-0.3, 0.6, 0.1, -0.74], [0.0, 0.6, -0.8, 0.0],
+                    [0.0, 0.0, 0.0, 1.0], [np.cos(np.pi / 4), 0.0, 0.0, np.sin(np.pi / 4)],
+                    [-0.5, -0.5, 0.5, 0.5], [0.1, -0.3, 0.9, 0.2]])
+FIXED_Q = FIXED_Q / np.linalg.norm(FIXED_Q, axis=1, keepdims=True)
+FIXED_V = np.array([[1.0, -2.0, 0.5], [0.3, 0.4, -1.2], [-2.0, 0.1, 0.7], [0.0, 0.0, 1.0],
+                    [1.0, 0.0, 0.0], [0.6, -0.9, -0.2], [-0.4, 1.5, 2.0]])
+# gimbal joint angles (yaw, pitch, roll) of fixed poses
+FIXED_GIMBAL = np.array([[0.4, -1.1, 2.3], [-2.9, 2.7, -0.3], [1.3, np.pi / 2, 0.6],
+                         [2.2, -0.4, -2.6]])
+# fixed sequences and angles about fixed axes
+FIXED_SEQS = ["xyz", "zyx", "zxz", "yzx", "xzy", "yxy"]
+FIXED_SEQ_ANGLES = np.array([[0.5, -1.2, 2.4], [-2.9, 0.8, 1.7], [1.1, 2.2, -0.6],
+                             [2.8, -0.3, -1.9], [-0.7, 1.4, 3.0], [0.9, -2.5, 0.2]])
+
+
 def _chain(qs: list[np.ndarray]) -> np.ndarray:
     out = al.quat_identity()
     for q in qs:
@@ -29,68 +53,111 @@ def _chain(qs: list[np.ndarray]) -> np.ndarray:
     return out
 
 
+def _read_xyzw(q: np.ndarray) -> np.ndarray:
+    """The quaternion (w, x, y, z) that code reading arrays as (x, y, z, w) works with."""
+    return np.roll(np.asarray(q, dtype=np.float64), 1, axis=-1)
+
+
+def _write_xyzw(q: np.ndarray) -> np.ndarray:
+    """A quaternion (w, x, y, z) as such code writes it: (x, y, z, w)."""
+    return np.roll(np.asarray(q, dtype=np.float64), -1, axis=-1)
+
+
+def _posed(q_world_body: np.ndarray) -> dict[str, np.ndarray]:
+    """The free_body posed by MuJoCo at each orientation: xquat, xpos and site_xpos."""
+    model, data = samples.load_bundled("free_body")
+    b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "box")
+    q, p, sp = [], [], []
+    for qi in q_world_body:
+        data.qpos[3:7] = qi
+        mujoco.mj_kinematics(model, data)
+        q.append(data.xquat[b].copy())
+        p.append(data.xpos[b].copy())
+        sp.append(data.site_xpos.copy())
+    return {"q_world_body": np.array(q), "p_world_body": np.array(p),
+            "p_world_site": np.array(sp)}
+
+
 def build_checks(rng: np.random.Generator) -> list[Check]:
     checks = []
     q = random_quats(rng, 20)
     q[:3] = samples.random_quats(rng, 3) * [0, 1, 1, 1]  # 180° rotations (w = 0)
     q[:3] /= np.linalg.norm(q[:3], axis=1, keepdims=True)
-    v = rng.normal(size=(20, 3))
+    q = np.concatenate([q, FIXED_Q])
+    v = np.concatenate([rng.normal(size=(20, 3)), FIXED_V])
     checks.append(Check(
         name="rotate_vector: q ⊗ v ⊗ q⁻¹ vs mju_rotVecQuat (eq. 18)", func="rotate_vector",
         cases=cases(q, v), expected=rows(samples.mju_rot_vec_quat(v, q)), points=1,
         tol=1e-12, description="Rotate v by q (incl. 180° rotations); MuJoCo's "
                                "mju_rotVecQuat is the reference.",
         mistakes=[Mistake("conjugate", rows(al.quat_rotate_inverse(q, v))),
-                  Mistake("xyzw_order", rows(al.quat_rotate(np.roll(q, -1, axis=1), v)))]))
+                  Mistake("xyzw_order", rows(al.quat_rotate(_read_xyzw(q), v)))]))
 
     tr = samples.free_body_trajectory(rng, n_samples=40)
-    qb = tr["q_world_body"].copy()
+    fx = _posed(np.repeat(FIXED_Q, 2, axis=0))  # each fixed pose twice: q and -q
+    n_tr = len(tr["time"])
+    qb = np.concatenate([tr["q_world_body"], fx["q_world_body"]])
     n = qb.shape[0]
-    flip = rng.random(n) < 0.5
+    flip = np.concatenate([rng.random(n_tr) < 0.5, np.arange(n - n_tr) % 2 == 1])
     qb[flip] *= -1  # q and -q are the same orientation
     names = tr["site_names"]
     s = np.array([i for i in range(n)]) % len(names)
+    s[n_tr:] = np.arange(n - n_tr) // 2 % (len(names) - 1) + 1  # site 0 is the centre
     r_body = tr["p_body_site"][s].copy()
     off = np.linalg.norm(r_body, axis=1) > 1e-9
-    r_world = (tr["p_world_site"][np.arange(n), s] - tr["p_world_body"])
+    r_world = (np.concatenate([tr["p_world_site"], fx["p_world_site"]])[np.arange(n), s]
+               - np.concatenate([tr["p_world_body"], fx["p_world_body"]]))
     qb, r_body, r_world = qb[off], r_body[off], r_world[off]
-    labels = [f"MuJoCo free_body t = {t:.3f} s, site {names[k]}" + (" (q negated)" if f
-              else "") for t, k, f in zip(tr["time"][off], s[off], flip[off], strict=True)]
+    where = [f"MuJoCo free_body t = {t:.3f} s" for t in tr["time"]] + \
+        [f"MuJoCo free_body posed at q = {np.round(q, 4).tolist()}" for q in
+         fx["q_world_body"]]
+    labels = [f"{w}, site {names[k]}" + (" (q negated)" if f else "")
+              for w, k, f, o in zip(where, s, flip, off, strict=True) if o]
     checks.append(Check(
-        name="body_to_world: free_body sites vs MuJoCo site_xpos (eq. 19 erratum)",
+        name="body_to_world: free_body sites vs MuJoCo site_xpos",
         func="body_to_world", cases=cases(qb, r_body), expected=rows(r_world), points=3,
         tol=1e-9, labels=labels,
         description="World coordinates of body-fixed points from MuJoCo's xquat (sometimes "
                     "negated: q and -q are one orientation), compared with MuJoCo's "
                     "site_xpos - xpos.",
-        mistakes=[Mistake("eq19_literal", rows(al.quat_rotate_inverse(qb, r_body)))]))
+        mistakes=[Mistake("eq19_literal", rows(al.quat_rotate_inverse(qb, r_body))),
+                  Mistake("xyzw_order", rows(al.quat_rotate(_read_xyzw(qb), r_body)))]))
 
     checks.append(Check(
         name="world_to_body: world vectors in the body frame", func="world_to_body",
         cases=cases(qb, r_world), expected=rows(r_body), points=2, tol=1e-9, labels=labels,
         description="Body coordinates of the sites' world offsets (must give the model's "
                     "site positions back).",
-        mistakes=[Mistake("conjugate", rows(al.quat_rotate(qb, r_world)))]))
+        mistakes=[Mistake("conjugate", rows(al.quat_rotate(qb, r_world))),
+                  Mistake("xyzw_order", rows(al.quat_rotate_inverse(_read_xyzw(qb),
+                                                                    r_world)))]))
 
     sw = samples.gimbal_sweep(rng, n_samples=40)
-    ang = sw["angles"]
+    fg = samples.gimbal_poses(FIXED_GIMBAL)
+    n_sw = len(sw["time"])
+    ang = np.concatenate([sw["angles"], FIXED_GIMBAL])
+    q_inner = np.concatenate([sw["q_world_inner"], fg["q_world_inner"]])
+    q_outer = np.concatenate([sw["q_world_outer"], fg["q_world_outer"]])
+    glabels = [f"MuJoCo gimbal at t = {t:.2f} s" for t in sw["time"]] + \
+        [f"gimbal posed at joint angles {np.round(a, 3).tolist()}" for a in FIXED_GIMBAL]
     steps = [[samples.mju_axis_angle_to_quat(_AXES[a], ang[i, j])[0]
               for j, a in enumerate("zyx")] for i in range(len(ang))]
     qs = [np.stack(s) for s in steps]
     checks.append(Check(
         name="compose_body_axes: gimbal rings vs MuJoCo xquat (eq. 6 in quaternions)",
-        func="compose_body_axes", cases=cases(qs), expected=rows(sw["q_world_inner"]),
-        points=2, tol=1e-9, kind="quat",
-        labels=[f"MuJoCo gimbal at t = {t:.2f} s" for t in sw["time"]],
+        func="compose_body_axes", cases=cases(qs), expected=rows(q_inner),
+        points=2, tol=1e-9, kind="quat", labels=glabels,
         description="Yaw about z, then pitch about the new y, then roll about the newest x, "
                     "as quaternions q1, q2, q3; compared with the inner ring's xquat.",
-        mistakes=[Mistake("product_order", [_chain(list(x[::-1])) for x in qs])],
+        mistakes=[Mistake("product_order", [_chain(list(x[::-1])) for x in qs]),
+                  Mistake("xyzw_order", [_write_xyzw(_chain(list(_read_xyzw(x))))
+                                         for x in qs])],
         ghost=Ghost(body="inner", time=sw["time"], q_world_body=sw["q_world_inner"],
                     p_world_body=sw["p_world_center"], half_size=(0.05, 0.025, 0.025),
-                    to_quat=lambda outs: quats_from_outputs(outs, quat_of_quat))))
+                    to_quat=lambda outs: quats_from_outputs(outs[:n_sw], quat_of_quat))))
 
-    seqs = ["xyz", "zyx", "zxz", "yzx"] * 4
-    angs = [rng.uniform(-np.pi, np.pi, 3) for _ in seqs]
+    seqs = ["xyz", "zyx", "zxz", "yzx"] * 4 + FIXED_SEQS
+    angs = [rng.uniform(-np.pi, np.pi, 3) for _ in range(16)] + list(FIXED_SEQ_ANGLES)
     fixed = [np.stack([samples.mju_axis_angle_to_quat(_AXES[a], t)[0]
                        for a, t in zip(s, an, strict=True)]) for s, an in zip(seqs, angs,
                                                                              strict=True)]
@@ -102,15 +169,20 @@ def build_checks(rng: np.random.Generator) -> list[Check]:
         kind="quat",
         description="q = qn ⊗ ... ⊗ q1 for successive rotations about FIXED axes; MuJoCo's "
                     "mju_euler2Quat with an uppercase (extrinsic) sequence is the reference.",
-        mistakes=[Mistake("product_order", [_chain(list(x)) for x in fixed])]))
+        mistakes=[Mistake("product_order", [_chain(list(x)) for x in fixed]),
+                  Mistake("xyzw_order", [_write_xyzw(_chain(list(_read_xyzw(x))[::-1]))
+                                         for x in fixed])]))
 
-    qo, qi = sw["q_world_outer"], sw["q_world_inner"]
+    qo, qi = q_outer, q_inner
     q_oi = al.quat_multiply(al.quat_conjugate(qo), qi)
     checks.append(Check(
         name="relative_quat: inner ring relative to outer ring (eq. 21)", func="relative_quat",
         cases=cases(qo, qi), expected=rows(q_oi), points=2, tol=1e-9, kind="quat",
+        labels=glabels,
         description="q_a_b from q_world_a and q_world_b; for the gimbal it must be "
                     "pitch-then-roll of the joint angles.",
         mistakes=[Mistake("product_order", rows(al.quat_multiply(qi, al.quat_conjugate(qo)))),
-                  Mistake("conjugate", rows(al.quat_conjugate(q_oi)))]))
+                  Mistake("conjugate", rows(al.quat_conjugate(q_oi))),
+                  Mistake("xyzw_order", rows(_write_xyzw(al.quat_multiply(
+                      al.quat_conjugate(_read_xyzw(qo)), _read_xyzw(qi)))))]))
     return checks

@@ -25,4 +25,4 @@ def quat_norm(q):
 
 
 def quat_inverse(q):
-    return quat_conjugate(q) / np.linalg.norm(q)
+    return quat_conjugate(q) / np.dot(q, q)
