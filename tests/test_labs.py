@@ -1,6 +1,7 @@
-"""Every lab: the reference solution (plain NumPy, as a student writes it) scores full marks, the untouched starter scores
-0 with "not implemented", typical buggy solutions score partially with the matching
-feedback; inputs are seeded per run; the instructor commands work end to end."""
+"""Every lab: the reference solution (plain NumPy, as a student writes it) scores full
+marks, the untouched starter scores 0 with "not implemented", typical buggy solutions score
+partially with the matching feedback; inputs are seeded per run; the instructor commands
+work end to end."""
 
 from __future__ import annotations
 
