@@ -35,7 +35,7 @@ for path in candidates:
 def _ask(name):
     def f(*args):
         if friend is None:
-            raise NotImplementedError("no classmate found")
+            raise RuntimeError("no classmate found")
         return getattr(friend, name)(*args)
     return f
 
