@@ -575,3 +575,54 @@ def test_memory_too_small_when_grading_directly_blames_the_limit():
 
 def test_refused_value_repr():
     assert "x" in repr(Refused("x"))
+
+
+# ---- what the real worker sends for odd return values ------------------------------------
+
+ODD_RETURNS = '''
+import numpy as np
+
+def none():
+    return None
+
+def complex_():
+    return np.ones(3) * 1j
+
+def a_dict():
+    return {"w": 1.0}
+
+def deep():
+    x = [1.0]
+    for _ in range(200):
+        x = [x, [2.0, 3.0]]
+    return x
+
+def text():
+    return "1, 0, 0, 0"
+
+def ints():
+    return np.arange(4, dtype=np.int8)
+
+def pair():
+    return (np.array([0.0, 0.0, 1.0]), 0.5)
+'''
+
+
+def test_worker_describes_odd_return_values_and_keeps_serving(tmp_path):
+    from attitude_lab.grading.sandbox import Sandbox
+
+    sub = tmp_path / "odd.py"
+    sub.write_text(ODD_RETURNS)
+    names = ["none", "complex_", "a_dict", "deep", "text", "ints", "pair"]
+    with Sandbox(sub, Limits(call_timeout=10)) as box:
+        assert box.start().ok
+        got = dict(zip(names, box.call([{"func": n, "args": [], "kwargs": {}}
+                                        for n in names]), strict=True))
+        assert box.restarts == 0  # nothing crashed the worker
+    assert "None" in got["none"].problem
+    assert "complex" in got["complex_"].problem
+    assert "dict" in got["a_dict"].problem
+    assert "nested" in got["deep"].problem
+    assert "text" in got["text"].problem or "str" in got["text"].problem
+    assert got["ints"].value.tolist() == [0.0, 1.0, 2.0, 3.0] and not got["ints"].problem
+    assert [np.asarray(v).tolist() for v in got["pair"].value] == [[0.0, 0.0, 1.0], 0.5]

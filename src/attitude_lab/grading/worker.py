@@ -41,7 +41,9 @@ import sys
 import time
 import traceback
 
-MAX_OUTPUT_ELEMENTS = 1_000_000  # per call; more is certainly not an answer
+MAX_OUTPUT_ELEMENTS = 1_000_000  # per array; more is certainly not an answer
+MAX_DEPTH = 4  # nesting of a returned tuple (the grader's limit too)
+MAX_PARTS = 32  # values in a returned tuple (likewise)
 CAPTURE_LIMIT = 4096  # characters of stdout/stderr kept per call
 MIN_ROOM = 16 * 1024 * 1024  # bytes the worker must be able to allocate before student code
 
@@ -312,18 +314,43 @@ def _decode(payload: bytes, np):
     return dec(header["body"])
 
 
-def _to_arrays(value, np):
-    """Student return value -> a float64 array, or a list of them for tuple returns."""
-    try:
-        arr = np.array(value, dtype=np.float64)
-    except Exception:  # ragged tuple such as (axis, angle): convert element by element
-        if isinstance(value, tuple | list):
-            return [_to_arrays(v, np) for v in value]
-        raise TypeError(f"returned {type(value).__name__}, which is not a number or "
-                        f"an array of numbers") from None
-    if arr.size > MAX_OUTPUT_ELEMENTS:
-        raise ValueError(f"returned an array of {arr.size} numbers; that is not an answer")
-    return arr  # np.array(...) is already a fresh C-contiguous copy, 0-d kept 0-d
+def _to_wire(value, np, depth: int = 0):
+    """A student's return value as it goes to the grader, in its own number type.
+
+    Numeric arrays (bool, int, float) are sent as they are; a tuple or ragged list becomes
+    a list of such (at most :data:`MAX_DEPTH` deep and :data:`MAX_PARTS` wide); ``None`` is
+    JSON null; anything else is described (``{"__unusable__": "a dict"}``) so the grader
+    can say what came back. The grader validates everything again before using it.
+    """
+    if value is None:
+        return None
+    if isinstance(value, bool | int | float) and not isinstance(value, np.generic):
+        try:
+            return np.array(value, dtype=np.float64)
+        except OverflowError:
+            return {"__unusable__": "a number too large for a float"}
+    if isinstance(value, np.ndarray | np.generic):
+        arr = np.asarray(value)
+        if arr.dtype.kind not in "biuf":
+            return {"__unusable__": f"an array of dtype {arr.dtype}"}
+        if arr.size > MAX_OUTPUT_ELEMENTS:
+            return {"__unusable__": f"an array of {arr.size} numbers"}
+        return np.ascontiguousarray(arr)
+    if isinstance(value, list | tuple):
+        if depth >= MAX_DEPTH:
+            return {"__unusable__": f"a tuple nested more than {MAX_DEPTH} levels deep"}
+        try:  # a (nested) sequence of plain numbers: one array
+            arr = np.asarray(value)
+        except (ValueError, TypeError, OverflowError, RecursionError, MemoryError):
+            arr = None
+        if arr is not None and arr.dtype.kind in "biuf":
+            if arr.size > MAX_OUTPUT_ELEMENTS:
+                return {"__unusable__": f"an array of {arr.size} numbers"}
+            return arr
+        if len(value) > MAX_PARTS:
+            return {"__unusable__": f"a tuple of {len(value)} values"}
+        return [_to_wire(v, np, depth + 1) for v in value]
+    return {"__unusable__": f"a {type(value).__name__}, not numbers"}
 
 
 def _reap() -> None:
@@ -442,7 +469,7 @@ def main(argv: list[str]) -> int:
                            "traceback": ""}
                 else:
                     value = fn(*call["args"], **call["kwargs"])
-                    res = {"ok": True, "value": _to_arrays(value, np)}
+                    res = {"ok": True, "value": _to_wire(value, np)}
             except BaseException as e:
                 res = {"ok": False, "error": type(e).__name__, "message": _safe_str(e),
                        "traceback": _tb_tail(e)}
