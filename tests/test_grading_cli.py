@@ -24,8 +24,8 @@ def test_lab_start_copies_the_conventions_the_starter_points_to(tmp_path, capsys
     dest = tmp_path / "work"
     assert main(["lab", "start", "05", str(dest)]) == 0
     starter = (dest / "starter.py").read_text()
-    assert "conventions.md" in starter
-    copied = dest / "conventions.md"
+    assert "docs/conventions.md" in starter
+    copied = dest / "docs" / "conventions.md"  # the path the starter names, from its folder
     assert copied.read_bytes() == (ROOT / "docs" / "conventions.md").read_bytes()
     copied.write_text("mine")
     assert main(["lab", "start", "05", str(dest)]) == 0

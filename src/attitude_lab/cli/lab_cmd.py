@@ -29,7 +29,7 @@ def register(subparsers: Any) -> None:
     ls.set_defaults(func=cmd_list)
     st = sub.add_parser("start", help="copy a lab's starter and README into a folder",
                         description="Copy the lab's starter.py and README.md, and the "
-                        "project's conventions.md that the starter refers to, into DIR "
+                        "project's docs/conventions.md that the starter refers to, into DIR "
                         "(default ./lab-NN_topic). Existing files are never overwritten.")
     st.add_argument("lab", metavar="NN", help="lab number, e.g. 01")
     st.add_argument("dir", nargs="?", default=None, metavar="DIR", help="working folder")
@@ -91,9 +91,8 @@ def cmd_list(args: argparse.Namespace) -> int:
 
 
 def cmd_start(args: argparse.Namespace) -> int:
-    """``lab start NN [DIR]``: copy starter.py, README.md and conventions.md (the
-    project's ``docs/conventions.md``, which every starter refers to), never overwriting a
-    file."""
+    """``lab start NN [DIR]``: copy starter.py, README.md and docs/conventions.md (which
+    every starter refers to, at the same relative path), never overwriting a file."""
     from attitude_lab.errors import UsageError
     from attitude_lab.grading.labs import find_lab
 
@@ -105,19 +104,21 @@ def cmd_start(args: argparse.Namespace) -> int:
         dest.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise UsageError(f"cannot create {dest}: {e.strerror or e}") from None
-    sources = [lab.starter, lab.readme]
+    # (source, where it goes): docs/conventions.md keeps its path, so the starter's
+    # "docs/conventions.md" is right both in the project and in the student's folder
+    sources = [(lab.starter, dest / lab.starter.name), (lab.readme, dest / lab.readme.name)]
     conventions = lab.path.parent.parent / "docs" / "conventions.md"
     if conventions.is_file():
-        sources.append(conventions)
+        sources.append((conventions, dest / "docs" / "conventions.md"))
     else:
         print(f"note: {conventions} not found; the starter's conventions are in the "
               "project's docs/conventions.md")
-    for src in sources:
-        target = dest / src.name
+    for src, target in sources:
         if target.exists():
             print(f"kept your {target} (not overwritten)")
             continue
         try:
+            target.parent.mkdir(parents=True, exist_ok=True)
             shutil.copyfile(src, target)
         except OSError as e:
             raise UsageError(f"cannot write {target}: {e.strerror or e}") from None
