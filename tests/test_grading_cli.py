@@ -131,3 +131,13 @@ def test_an_rrd_of_another_program_is_still_refused(tmp_path, capsys):
                 ["snapshot", str(path), "-o", str(tmp_path / "x.png")]):
         assert main(cmd) == 2
         assert "not an attitude-lab recording" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("option", [["--seed", "-1"], ["--timeout", "nan"],
+                                    ["--total-timeout", "inf"], ["--memory", "0"],
+                                    ["--timeout", "1e308"], ["--jobs", "0"]])
+def test_bad_numbers_are_one_line_usage_errors(option, capsys):
+    code = main(["grade", "04", str(SUBS / "lab04_buggy.py"), *option])
+    err = capsys.readouterr().err
+    assert code == 2 and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1 and option[0] in err

@@ -78,6 +78,31 @@ def register(subparsers: Any) -> None:
     gr.set_defaults(func=cmd_grade)
 
 
+MAX_CHECK_S = 3600.0  # one check: an hour is already far beyond any lab
+MAX_SUBMISSION_S = 86400.0
+MAX_MEMORY_MB = 1 << 20  # 1 TiB
+
+
+def _check_range(option: str, value: float, low: float, high: float, *,
+                 unit: str = "") -> None:
+    """One-line UsageError unless ``low < value <= high`` and finite."""
+    import math
+
+    from attitude_lab.errors import UsageError
+
+    if not (math.isfinite(value) and low < value <= high):
+        top = f"{int(high)}" if float(high).is_integer() else f"{high:g}"
+        raise UsageError(f"{option} must be a finite number above {low:g} and at most "
+                         f"{top}{unit}, got {value!r}")
+
+
+def _check_seed(seed: int | None) -> None:
+    from attitude_lab.errors import UsageError
+
+    if seed is not None and not 0 <= seed < 2**63:
+        raise UsageError(f"--seed must be an integer from 0 to 2**63 - 1, got {seed}")
+
+
 def cmd_list(args: argparse.Namespace) -> int:
     """``lab list``: one line per lab (number, title, folder)."""
     from attitude_lab.grading.labs import list_labs
@@ -130,12 +155,10 @@ def cmd_start(args: argparse.Namespace) -> int:
 
 def cmd_package(args: argparse.Namespace) -> int:
     """``lab package NN DIR``: write a Gradescope autograder folder."""
-    from attitude_lab.errors import UsageError
     from attitude_lab.grading.gradescope import package
     from attitude_lab.grading.labs import find_lab
 
-    if args.timeout <= 0:
-        raise UsageError("--timeout must be positive")
+    _check_range("--timeout", args.timeout, 0, MAX_CHECK_S)
     lab = find_lab(args.lab)
     for p in package(lab, args.dir, timeout=args.timeout):
         print(f"wrote {p}")
@@ -166,8 +189,10 @@ def cmd_grade(args: argparse.Namespace) -> int:
                          "(use --csv for many)")
     if len(files) > 1 and args.record:
         raise UsageError("--record shows one submission: give one file")
-    if args.timeout <= 0 or args.total_timeout <= 0 or args.memory <= 0:
-        raise UsageError("--timeout, --total-timeout and --memory must be positive")
+    _check_range("--timeout", args.timeout, 0, MAX_CHECK_S)
+    _check_range("--total-timeout", args.total_timeout, 0, MAX_SUBMISSION_S)
+    _check_range("--memory", args.memory, 0, MAX_MEMORY_MB, unit=" MiB")
+    _check_seed(args.seed)
     for f in files:
         if not f.is_file():
             raise UsageError(f"no such submission file: {f}")
