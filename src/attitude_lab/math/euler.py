@@ -25,14 +25,22 @@ Decomposition uses the direct quaternion method of Bernardes & Viollet (2022, PL
 from __future__ import annotations
 
 import warnings
-from functools import partial
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
 
-from attitude_lab.math._kernels import blockwise, euler_from_quat_kernel
-from attitude_lab.math._validate import as_array
-from attitude_lab.math.quaternion import check_unit_norm2, matrix_from_quat, quat_from_matrix
+from attitude_lab.math import _kernels as kn
+from attitude_lab.math._kernels import SCALAR as S
+from attitude_lab.math._validate import as_array, fast_apply, fast_mat, fast_vec, finite
+from attitude_lab.math.quaternion import (
+    UNIT_NORM_TOL,
+    _from_matrix1,
+    _matrix1,
+    check_unit_norm2,
+    matrix_from_quat,
+    quat_from_matrix,
+)
 
 #: The 12 sequences: 6 Tait–Bryan (roll-pitch-yaw), then 6 classic (proper) Euler.
 EULER_SEQUENCES: tuple[str, ...] = (
@@ -54,6 +62,8 @@ class GimbalLockWarning(UserWarning):
 
 
 def _parse_seq(seq: Any) -> tuple[int, int, int]:
+    if type(seq) is str and seq in _AXES:
+        return _AXES[seq]
     if not isinstance(seq, str):
         raise TypeError(f"seq must be a string of three axis letters such as 'zyx', got "
                         f"{type(seq).__name__}")
@@ -72,7 +82,13 @@ def _parse_seq(seq: Any) -> tuple[int, int, int]:
     return tuple("xyz".index(c) for c in seq)  # type: ignore[return-value]
 
 
+_AXES: dict[str, tuple[int, int, int]] = {}
+_AXES.update({seq: _parse_seq(seq) for seq in EULER_SEQUENCES})
+
+
 def _check_intrinsic(intrinsic: Any) -> bool:
+    if intrinsic is True or intrinsic is False:
+        return intrinsic
     if not isinstance(intrinsic, bool | np.bool_):
         raise TypeError(f"intrinsic must be True (rotating axes) or False (fixed axes), got "
                         f"{intrinsic!r}")
@@ -97,32 +113,29 @@ def quat_from_euler(angles: Any, seq: str, *, intrinsic: bool) -> np.ndarray:
     """
     axes = _parse_seq(seq)
     intrinsic = _check_intrinsic(intrinsic)
+    v = fast_vec(angles, 3)
+    if v is not None:
+        if finite(v):
+            return np.array(kn.quat_from_euler(S, *v, axes=axes, intrinsic=intrinsic))
+    elif (f := fast_apply(lambda v: _from_euler1(v, axes, intrinsic),
+                          ((angles, _V),))) is not None:
+        return _out(f, (4,))
     a = as_array(angles, "angles", (3,), plural=True)
-    half = 0.5 * a
-    c = np.cos(half)
-    s = np.sin(half)
-    order = (0, 1, 2) if intrinsic else (2, 1, 0)
-    # q = e[order[0]] ⊗ e[order[1]] ⊗ e[order[2]], each e a rotation about one axis:
-    # multiply out with the sparsity of elementary quaternions (fast, no 4x4 products).
-    i0 = order[0]
-    q = np.zeros((*a.shape[:-1], 4))
-    q[..., 0] = c[..., i0]
-    q[..., 1 + axes[i0]] = s[..., i0]
-    for k in order[1:]:
-        ax = axes[k]
-        ck, sk = c[..., k], s[..., k]
-        w, v = q[..., 0], q[..., 1:]
-        # (w, v) ⊗ (ck, sk e_ax) = (w ck − sk v_ax, ck v + w sk e_ax + sk (v × e_ax))
-        out = np.empty_like(q)
-        out[..., 0] = w * ck - sk * v[..., ax]
-        out[..., 1:] = v * ck[..., None]
-        out[..., 1 + ax] += w * sk
-        j, m = (ax + 1) % 3, (ax + 2) % 3
-        # v × e_ax: component j gets v_m, component m gets −v_j
-        out[..., 1 + j] += sk * v[..., m]
-        out[..., 1 + m] -= sk * v[..., j]
-        q = out
-    return q
+    (q,) = kn.run(kn.quat_from_euler, [(a, _V)], a.shape[:-1], [4], axes=axes,
+                 intrinsic=intrinsic)
+    return q.reshape(*a.shape[:-1], 4)
+
+
+_V = (3,)
+
+
+def _from_euler1(v: Any, axes: tuple[int, int, int], intrinsic: bool) -> Any:
+    return kn.quat_from_euler(S, *v, axes=axes, intrinsic=intrinsic) if finite(v) else None
+
+
+def _out(res: tuple[tuple[int, ...], list], tail: tuple[int, ...]) -> np.ndarray:
+    batch, rows = res
+    return np.array(rows).reshape(*batch, *tail)
 
 
 def matrix_from_euler(angles: Any, seq: str, *, intrinsic: bool) -> np.ndarray:
@@ -140,25 +153,48 @@ def matrix_from_euler(angles: Any, seq: str, *, intrinsic: bool) -> np.ndarray:
     -------
     (..., 3, 3) array
     """
+    axes = _parse_seq(seq)
+    intrinsic = _check_intrinsic(intrinsic)
+    v = fast_vec(angles, 3)
+    if v is not None and finite(v):
+        r = _matrix1(kn.quat_from_euler(S, *v, axes=axes, intrinsic=intrinsic))
+        if r is not None:
+            return np.array(r).reshape(3, 3)
     return matrix_from_quat(quat_from_euler(angles, seq, intrinsic=intrinsic))
 
 
-def _decompose(q: np.ndarray, axes: tuple[int, int, int], intrinsic: bool
-               ) -> tuple[np.ndarray, np.ndarray]:
-    """Angles and lock mask of validated (..., 4) quaternions (unit within tolerance)."""
+@lru_cache(maxsize=64)
+def _decomposition(axes: tuple[int, int, int], intrinsic: bool) -> dict[str, Any]:
+    """Static parameters of the Euler kernel for a sequence."""
     # Work on the equivalent extrinsic sequence: intrinsic (a, b, c) == extrinsic (c, b, a).
     i, j, k = (axes[2], axes[1], axes[0]) if intrinsic else axes
     symmetric = i == k
     if symmetric:
         k = 3 - i - j
     sign = (i - j) * (j - k) * (k - i) // 2  # +1 for a cyclic (even) permutation, else −1
-    kernel = partial(euler_from_quat_kernel, i=i, j=j, k=k, symmetric=symmetric, sign=sign,
-                     intrinsic=intrinsic, lock_tol=GIMBAL_LOCK_TOL,
-                     exact_tol=GIMBAL_EXACT_TOL)
-    angles, extra = blockwise(kernel, [q.reshape(-1, 4)], [3, 2])
+    return {"i": i, "j": j, "k": k, "symmetric": symmetric, "sign": sign,
+            "intrinsic": intrinsic, "lock_tol": GIMBAL_LOCK_TOL, "exact_tol": GIMBAL_EXACT_TOL}
+
+
+def _decompose(q: np.ndarray, axes: tuple[int, int, int], intrinsic: bool
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Angles and lock mask of validated (..., 4) quaternions (unit within tolerance)."""
     batch = q.shape[:-1]
-    check_unit_norm2(extra[:, 1].reshape(batch), "q")
+    with np.errstate(invalid="ignore", over="ignore"):
+        angles, extra = kn.run(kn.euler_from_quat, [(q, (4,))], batch, [3, 2],
+                               **_decomposition(axes, intrinsic))
+    check_unit_norm2(extra[:, 1].reshape(batch), "q", q)
     return angles.reshape(*batch, 3), extra[:, 0].astype(bool).reshape(batch)
+
+
+def _euler1(v: Any, axes: tuple[int, int, int], intrinsic: bool) -> Any:
+    """Fast path: (a0, a1, a2, lock) of 4 floats, None if not a unit quaternion."""
+    if not finite(v):   # no NaN into NumPy's arctan2
+        return None
+    r = kn.euler_from_quat(S, *v, **_decomposition(axes, intrinsic))
+    if abs(S.sqrt(r[4]) - 1.0) <= UNIT_NORM_TOL:   # False for NaN
+        return r[:4]
+    return None
 
 
 def _warn_lock(lock: np.ndarray, seq: str) -> None:
@@ -166,7 +202,7 @@ def _warn_lock(lock: np.ndarray, seq: str) -> None:
         n = int(np.count_nonzero(lock))
         total = int(lock.size)
         warnings.warn(GimbalLockWarning(
-            f"gimbal lock in {n} of {total} rotation(s) for seq={seq!r}: only the sum or "
+            f"Gimbal lock detected in {n} of {total} rotation(s) for seq={seq!r}: only the sum or "
             f"difference of the first and third angle is defined, so the third angle was set "
             f"to 0 (the angles still reproduce the rotation); pass return_lock=True to get "
             f"the mask without this warning"), stacklevel=4)
@@ -196,7 +232,29 @@ def euler_from_quat(q: Any, seq: str, *, intrinsic: bool, return_lock: bool = Fa
     GimbalLockWarning
         Once per call if any rotation is at gimbal lock (unless ``return_lock``).
     """
-    return _euler(as_array(q, "q", (4,)), seq, intrinsic, return_lock)
+    axes = _AXES.get(seq) if type(seq) is str else None
+    if axes is not None and (intrinsic is True or intrinsic is False):
+        v = fast_vec(q, 4)
+        if v is not None:
+            r = _euler1(v, axes, intrinsic)
+            if r is not None and (return_lock or not r[3]):
+                return _fast_result(r, return_lock)
+        elif (f := fast_apply(lambda v: _euler1(v, axes, intrinsic), ((q, (4,)),))) is not None:
+            out = _out(f, (4,))
+            if return_lock or not out[..., 3].any():
+                return _fast_batch_result(out, return_lock)
+    # NaN/Inf are reported by the norm check of the decomposition (_decompose)
+    return _euler(as_array(q, "q", (4,), finite=False), seq, intrinsic, return_lock)
+
+
+def _fast_result(r: Any, return_lock: bool) -> Any:
+    angles = np.array(r[:3])
+    return (angles, np.array(bool(r[3]))) if return_lock else angles
+
+
+def _fast_batch_result(out: np.ndarray, return_lock: bool) -> Any:
+    angles = out[..., :3].copy()
+    return (angles, out[..., 3].astype(bool)) if return_lock else angles
 
 
 def euler_from_matrix(R: Any, seq: str, *, intrinsic: bool, return_lock: bool = False
@@ -221,6 +279,14 @@ def euler_from_matrix(R: Any, seq: str, *, intrinsic: bool, return_lock: bool = 
     GimbalLockWarning
         Once per call if any rotation is at gimbal lock (unless ``return_lock``).
     """
+    axes = _AXES.get(seq) if type(seq) is str else None
+    if axes is not None and (intrinsic is True or intrinsic is False):
+        m = fast_mat(R, 3)
+        if m is not None:
+            q = _from_matrix1(m)
+            r = None if q is None else _euler1(q, axes, intrinsic)
+            if r is not None and (return_lock or not r[3]):
+                return _fast_result(r, return_lock)
     _parse_seq(seq)  # report a bad seq before validating R
     return _euler(quat_from_matrix(R), seq, intrinsic, return_lock)
 

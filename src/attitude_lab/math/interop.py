@@ -10,18 +10,24 @@ from typing import Any
 
 import numpy as np
 
-from attitude_lab.math._validate import as_array
+from attitude_lab.math._validate import as_array, fast_vec, finite
 from attitude_lab.math.euler import _check_intrinsic, _parse_seq
 
 
 def quat_wxyz_to_xyzw(q_wxyz: Any) -> np.ndarray:
     """Reorder (w, x, y, z) -> (x, y, z, w) for rerun or SciPy. (..., 4) -> (..., 4)."""
+    v = fast_vec(q_wxyz, 4)
+    if v is not None and finite(v):
+        return np.array((v[1], v[2], v[3], v[0]))
     q = as_array(q_wxyz, "q_wxyz", (4,))
     return q[..., [1, 2, 3, 0]]
 
 
 def quat_xyzw_to_wxyz(q_xyzw: Any) -> np.ndarray:
     """Reorder (x, y, z, w) -> (w, x, y, z) from rerun or SciPy. (..., 4) -> (..., 4)."""
+    v = fast_vec(q_xyzw, 4)
+    if v is not None and finite(v):
+        return np.array((v[3], v[0], v[1], v[2]))
     q = as_array(q_xyzw, "q_xyzw", (4,))
     return q[..., [3, 0, 1, 2]]
 

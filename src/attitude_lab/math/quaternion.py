@@ -8,48 +8,69 @@ meet), return float64 arrays and never modify their inputs.
 
 Functions that need a rotation (unit quaternion) accept inputs whose norm is within
 ``UNIT_NORM_TOL`` of 1, normalize them, and raise beyond that; ``quat_normalize`` accepts
-any non-zero quaternion.
+any non-zero quaternion (norms are computed without overflow or underflow).
+
+Speed: one rotation (a float64 array of shape (4,), or a list of floats) takes the fast
+path, a few µs; batches go through the same formulas in ``_kernels`` on NumPy blocks.
+Both paths give the same bits and the same errors.
 """
 
 from __future__ import annotations
 
+import operator
 from typing import Any, Literal
 
 import numpy as np
 
-from attitude_lab.math._kernels import (
-    blockwise,
-    matrix_from_quat_kernel,
-    quat_from_matrix_kernel,
+from attitude_lab.math import _kernels as kn
+from attitude_lab.math._kernels import SCALAR as S
+from attitude_lab.math._validate import (
+    as_array,
+    as_scalars,
+    broadcast_batch,
+    check_finite,
+    fast_apply,
+    fast_mat,
+    fast_scalar,
+    fast_vec,
+    finite,
+    first_index,
 )
-from attitude_lab.math._validate import as_array, as_scalars, broadcast_batch, first_index
-from attitude_lab.math.rotation import ROTATION_TOL, check_rotation_matrix
+from attitude_lab.math.rotation import ROTATION_TOL, check_rotation_matrix, project_rows
 
 #: Inputs to functions that need a rotation may deviate this much from unit norm; they are
 #: normalized. Beyond it they raise: a quaternion of norm 1.1 is a bug, not rounding.
 UNIT_NORM_TOL = 1e-6
 
+#: ``quat_from_matrix`` projects a matrix onto SO(3) first (as ``orthonormalize`` does) when
+#: ``max |RᵀR − I|`` or ``|det R − 1|`` is above this: beyond the rounding of a float64
+#: rotation matrix (~1.5e-15 for one built from a quaternion, ~5e-15 for a product of ten).
+PROJECTION_TOL = 1e-14
+
+_Q, _V, _M, _S = (4,), (3,), (3, 3), ()
+# squared norms strictly inside these give norms within UNIT_NORM_TOL of 1 (a margin of a
+# few ulps keeps the quick check on the safe side of the exact one)
+_N2_LO = (1.0 - UNIT_NORM_TOL) ** 2 * (1.0 + 1e-15)
+_N2_HI = (1.0 + UNIT_NORM_TOL) ** 2 * (1.0 - 1e-15)
+_FAIL = ArithmeticError   # division by zero or overflow on floats: take the batch path
+
 
 # --------------------------------------------------------------------------- validation
-def _as_quat(q: Any, name: str = "q") -> np.ndarray:
-    return as_array(q, name, (4,))
+def _as_quat(q: Any, name: str = "q", *, finite: bool = True) -> np.ndarray:
+    return as_array(q, name, (4,), finite=finite)
 
 
-def _norm2(q: np.ndarray) -> np.ndarray:
-    return q[..., 0] ** 2 + q[..., 1] ** 2 + q[..., 2] ** 2 + q[..., 3] ** 2
-
-
-def _check_nonzero(n2: np.ndarray, name: str) -> None:
-    zero = n2 == 0.0
+def _check_nonzero(n: np.ndarray, name: str) -> None:
+    zero = n == 0.0
     if zero.any():
         raise ValueError(f"{name} has zero norm{first_index(zero)}; a zero quaternion is "
                          f"not a rotation")
 
 
-def check_unit_norm2(n2: np.ndarray, name: str = "q") -> None:
-    """Raise unless every squared norm is within ``UNIT_NORM_TOL`` of 1 (and non-zero)."""
-    _check_nonzero(n2, name)
-    n = np.sqrt(n2)
+def check_unit_norm(n: np.ndarray, name: str = "q") -> None:
+    """Raise unless every norm is within ``UNIT_NORM_TOL`` of 1 (and non-zero)."""
+    n = np.asarray(n)
+    _check_nonzero(n, name)
     off = np.abs(n - 1.0) > UNIT_NORM_TOL
     if off.any():
         v = float(np.ravel(n)[np.flatnonzero(np.ravel(off))[0]])
@@ -58,21 +79,91 @@ def check_unit_norm2(n2: np.ndarray, name: str = "q") -> None:
                          f"first if it is meant to be a rotation")
 
 
+def check_unit_norm2(n2: np.ndarray, name: str = "q", q: np.ndarray | None = None) -> None:
+    """Raise unless every squared norm is within ``UNIT_NORM_TOL`` of 1 (and non-zero).
+
+    ``q`` (the quaternions, (..., 4)) makes the message quote the exact norm where the
+    squared norm over- or underflowed, and a NaN/Inf in ``q`` be reported as such (for
+    callers that validated q with ``finite=False``: NaN/Inf give a NaN/Inf squared norm).
+    """
+    if n2.size and _N2_LO < n2.min() and n2.max() < _N2_HI:   # two passes, no temporaries
+        return
+    if q is not None:
+        check_finite(q, name, 1)
+    n = np.sqrt(n2)
+    if not ((n != 0.0) & (np.abs(n - 1.0) <= UNIT_NORM_TOL)).all():
+        if q is not None:
+            with np.errstate(over="ignore"):   # squares that overflow are rescaled
+                (n,) = kn.run(kn.quat_norm, [(q, _Q)], q.shape[:-1], [1])
+            n = n[:, 0].reshape(q.shape[:-1])
+        check_unit_norm(n, name)
+
+
 def _as_unit_quat(q: Any, name: str = "q") -> np.ndarray:
     """Validate a rotation quaternion and return it normalized (float64, (..., 4))."""
     q = _as_quat(q, name)
-    n2 = _norm2(q)
-    check_unit_norm2(n2, name)
-    return q / np.sqrt(n2)[..., None]
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        u, n = kn.run(kn.quat_unit, [(q, _Q)], q.shape[:-1], [4, 1])
+    check_unit_norm(n[:, 0].reshape(q.shape[:-1]), name)
+    return u.reshape(q.shape)
+
+
+def _unit1(v: Any) -> tuple[float, float, float, float] | None:
+    """Fast path: the normalized floats of a rotation quaternion, None if not one."""
+    try:
+        w, x, y, z, n = kn.quat_unit(S, *v)
+    except _FAIL:
+        return None
+    if abs(n - 1.0) <= UNIT_NORM_TOL:   # False for NaN
+        return w, x, y, z
+    return None
+
+
+def _out(res: tuple[tuple[int, ...], list[Any]], tail: tuple[int, ...]) -> np.ndarray:
+    """Array of the results of ``fast_apply``, shape (*batch, *tail)."""
+    batch, rows = res
+    return np.array(rows).reshape(*batch, *tail)
+
+
+def _scalar_out(a: np.ndarray, shape: tuple[int, ...]) -> Any:
+    """(n, 1) -> shape ``shape``; a NumPy scalar for a single item (as NumPy reductions)."""
+    return a.reshape(shape)[()]
 
 
 # --------------------------------------------------------------------------- algebra
+def _shape(shape: Any) -> tuple[int, ...]:
+    try:
+        return (operator.index(shape),)
+    except TypeError:
+        pass
+    if isinstance(shape, tuple | list):
+        try:
+            return tuple(operator.index(s) for s in shape)
+        except TypeError:
+            pass
+    raise TypeError(f"shape must be an int or a tuple of ints, got {type(shape).__name__} "
+                    f"{shape!r}")
+
+
 def quat_identity(shape: int | tuple[int, ...] = ()) -> np.ndarray:
-    """Identity quaternions ``(1, 0, 0, 0)`` of batch shape ``shape`` -> (*shape, 4)."""
-    shape = (shape,) if isinstance(shape, int) else tuple(shape)
-    q = np.zeros((*shape, 4))
+    """Identity quaternions ``(1, 0, 0, 0)`` of batch shape ``shape`` -> (*shape, 4).
+
+    Raises ``TypeError`` unless ``shape`` is an int or a tuple of ints, ``ValueError`` for
+    a negative size.
+    """
+    if type(shape) is tuple and not shape:
+        return np.array([1.0, 0.0, 0.0, 0.0])
+    dims = _shape(shape)
+    if any(d < 0 for d in dims):
+        raise ValueError(f"shape must not contain negative sizes, got {dims}")
+    q = np.zeros((*dims, 4))
     q[..., 0] = 1.0
     return q
+
+
+def _multiply1(a: Any, b: Any) -> Any:
+    r = kn.quat_multiply(S, *a, *b)
+    return r if finite(r) else None
 
 
 def quat_multiply(p: Any, q: Any) -> np.ndarray:
@@ -89,17 +180,22 @@ def quat_multiply(p: Any, q: Any) -> np.ndarray:
     -------
     (..., 4) array, (w, x, y, z)
     """
+    a, b = fast_vec(p, 4), fast_vec(q, 4)
+    if a is not None and b is not None:
+        r = _multiply1(a, b)
+        if r is not None:
+            return np.array(r)
+    elif (f := fast_apply(_multiply1, ((p, _Q), (q, _Q)))) is not None:
+        return _out(f, _Q)
     p = _as_quat(p, "p")
     q = _as_quat(q, "q")
     shape = broadcast_batch("p", p, 1, "q", q, 1)
-    pw, px, py, pz = p[..., 0], p[..., 1], p[..., 2], p[..., 3]
-    qw, qx, qy, qz = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    out = np.empty((*shape, 4))
-    out[..., 0] = pw * qw - px * qx - py * qy - pz * qz
-    out[..., 1] = pw * qx + px * qw + py * qz - pz * qy
-    out[..., 2] = pw * qy - px * qz + py * qw + pz * qx
-    out[..., 3] = pw * qz + px * qy - py * qx + pz * qw
-    return out
+    (out,) = kn.run(kn.quat_multiply, [(p, _Q), (q, _Q)], shape, [4])
+    return out.reshape(*shape, 4)
+
+
+def _product_matrix1(a: Any) -> Any:
+    return kn.quat_product_matrix(S, *a) if finite(a) else None
 
 
 def quat_product_matrix(p: Any) -> np.ndarray:
@@ -113,10 +209,20 @@ def quat_product_matrix(p: Any) -> np.ndarray:
     -------
     (..., 4, 4) array
     """
+    a = fast_vec(p, 4)
+    if a is not None:
+        r = _product_matrix1(a)
+        if r is not None:
+            return np.array(r).reshape(4, 4)
+    elif (f := fast_apply(_product_matrix1, ((p, _Q),))) is not None:
+        return _out(f, (4, 4))
     p = _as_quat(p, "p")
-    w, x, y, z = p[..., 0], p[..., 1], p[..., 2], p[..., 3]
-    rows = [[w, -x, -y, -z], [x, w, -z, y], [y, z, w, -x], [z, -y, x, w]]
-    return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
+    (out,) = kn.run(kn.quat_product_matrix, [(p, _Q)], p.shape[:-1], [16])
+    return out.reshape(*p.shape[:-1], 4, 4)
+
+
+def _conjugate1(a: Any) -> Any:
+    return kn.quat_conjugate(S, *a) if finite(a) else None
 
 
 def quat_conjugate(q: Any) -> np.ndarray:
@@ -124,40 +230,107 @@ def quat_conjugate(q: Any) -> np.ndarray:
 
     q : (..., 4) array_like -> (..., 4) array.
     """
+    a = fast_vec(q, 4)
+    if a is not None:
+        r = _conjugate1(a)
+        if r is not None:
+            return np.array(r)
+    elif (f := fast_apply(_conjugate1, ((q, _Q),))) is not None:
+        return _out(f, _Q)
     q = _as_quat(q)
-    out = -q
-    out[..., 0] = q[..., 0]
-    return out
+    (out,) = kn.run(kn.quat_conjugate, [(q, _Q)], q.shape[:-1], [4])
+    return out.reshape(q.shape)
+
+
+def _norm1(a: Any) -> Any:
+    return (kn.quat_norm(S, *a),) if finite(a) else None
 
 
 def quat_norm(q: Any) -> np.ndarray:
-    """Norm ``||q|| = sqrt(q ⊗ q*) = sqrt(w² + x² + y² + z²)`` (eq. 15). (..., 4) -> (...)."""
+    """Norm ``||q|| = sqrt(q ⊗ q*) = sqrt(w² + x² + y² + z²)`` (eq. 15). (..., 4) -> (...).
+
+    Computed without overflow or underflow (components are scaled by a power of two where
+    their squares would leave the float range).
+    """
+    a = fast_vec(q, 4)
+    if a is not None:
+        r = _norm1(a)
+        if r is not None:
+            return np.float64(r[0])
+    elif (f := fast_apply(_norm1, ((q, _Q),))) is not None:
+        return _out(f, ())
     q = _as_quat(q)
-    return np.sqrt(_norm2(q))
+    with np.errstate(over="ignore"):   # squares that overflow are rescaled
+        (n,) = kn.run(kn.quat_norm, [(q, _Q)], q.shape[:-1], [1])
+    return _scalar_out(n, q.shape[:-1])
+
+
+def _inverse1(a: Any) -> Any:
+    try:
+        r = kn.quat_inverse(S, *a)
+    except _FAIL:
+        return None
+    return r[:4] if finite(r) else None
 
 
 def quat_inverse(q: Any) -> np.ndarray:
     """Inverse ``q⁻¹ = q* / ||q||²`` (eq. 16) of any non-zero quaternion.
 
-    ``q ⊗ q⁻¹ = q⁻¹ ⊗ q = (1, 0, 0, 0)`` (eq. 17). (..., 4) -> (..., 4).
+    ``q ⊗ q⁻¹ = q⁻¹ ⊗ q = (1, 0, 0, 0)`` (eq. 17). (..., 4) -> (..., 4). Exact for any
+    non-zero norm (no overflow of ``||q||²`` for large q, no underflow for small q).
     """
+    a = fast_vec(q, 4)
+    if a is not None:
+        r = _inverse1(a)
+        if r is not None:
+            return np.array(r)
+    elif (f := fast_apply(_inverse1, ((q, _Q),))) is not None:
+        return _out(f, _Q)
     q = _as_quat(q)
-    n2 = _norm2(q)
-    _check_nonzero(n2, "q")
-    out = -q / n2[..., None]
-    out[..., 0] = q[..., 0] / n2
-    return out
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        out, n2 = kn.run(kn.quat_inverse, [(q, _Q)], q.shape[:-1], [4, 1])
+    batch = q.shape[:-1]
+    _check_nonzero(n2[:, 0].reshape(batch), "q")
+    over = ~np.isfinite(out).all(axis=1).reshape(batch)
+    if over.any():
+        (n,) = kn.run(kn.quat_norm, [(q, _Q)], batch, [1])
+        v = float(n[np.flatnonzero(over.ravel())[0], 0])
+        raise ValueError(f"q is too small to invert{first_index(over)}: norm = {v:.3g}, and "
+                         f"the inverse's norm 1/{v:.3g} is beyond the float64 range")
+    return out.reshape(q.shape)
+
+
+def _normalize1(a: Any) -> Any:
+    try:
+        r = kn.quat_unit(S, *a)
+    except _FAIL:
+        return None
+    r = r[:4]
+    return r if finite(r) else None
 
 
 def quat_normalize(q: Any) -> np.ndarray:
     """``q / ||q||`` for any non-zero quaternion. (..., 4) -> (..., 4).
 
     Raises ``ValueError`` naming the index of a zero quaternion (never returns identity).
+    Exact for any non-zero norm (no overflow or underflow of ``||q||²``).
     """
+    a = fast_vec(q, 4)
+    if a is not None:
+        r = _normalize1(a)
+        if r is not None:
+            return np.array(r)
+    elif (f := fast_apply(_normalize1, ((q, _Q),))) is not None:
+        return _out(f, _Q)
     q = _as_quat(q)
-    n2 = _norm2(q)
-    _check_nonzero(n2, "q")
-    return q / np.sqrt(n2)[..., None]
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        u, n = kn.run(kn.quat_unit, [(q, _Q)], q.shape[:-1], [4, 1])
+    _check_nonzero(n[:, 0].reshape(q.shape[:-1]), "q")
+    return u.reshape(q.shape)
+
+
+def _canonical1(a: Any) -> Any:
+    return kn.quat_canonical(S, *a) if finite(a) else None
 
 
 def quat_canonical(q: Any) -> np.ndarray:
@@ -166,13 +339,39 @@ def quat_canonical(q: Any) -> np.ndarray:
     ``q`` and ``−q`` are the same rotation; this picks one, e.g. for display or hashing.
     (..., 4) -> (..., 4). Does not normalize.
     """
+    a = fast_vec(q, 4)
+    if a is not None:
+        r = _canonical1(a)
+        if r is not None:
+            return np.array(r)
+    elif (f := fast_apply(_canonical1, ((q, _Q),))) is not None:
+        return _out(f, _Q)
     q = _as_quat(q)
-    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    lead = np.where(w != 0, w, np.where(x != 0, x, np.where(y != 0, y, z)))
-    return np.where((lead < 0)[..., None], -q, q)
+    (out,) = kn.run(kn.quat_canonical, [(q, _Q)], q.shape[:-1], [4])
+    return out.reshape(q.shape)
 
 
 # --------------------------------------------------------------------------- rotation of vectors
+def _rotate1(a: Any, v: Any, conjugate: bool) -> Any:
+    u = _unit1(a)
+    if u is None:
+        return None
+    r = kn.quat_rotate(S, *u, *v, conjugate=conjugate)
+    return r if finite(r) else None
+
+
+def _rotate(q: Any, v: Any, conjugate: bool) -> np.ndarray:
+    """Small batches and the batch path of quat_rotate / quat_rotate_inverse."""
+    if (f := fast_apply(lambda a, b: _rotate1(a, b, conjugate),
+                        ((q, _Q), (v, _V)))) is not None:
+        return _out(f, _V)
+    q = _as_unit_quat(q, "q")
+    v = as_array(v, "v", (3,))
+    shape = broadcast_batch("q", q, 1, "v", v, 1)
+    (out,) = kn.run(kn.quat_rotate, [(q, _Q), (v, _V)], shape, [3], conjugate=conjugate)
+    return out.reshape(*shape, 3)
+
+
 def quat_rotate(q_a_b: Any, v_b: Any) -> np.ndarray:
     """Rotate vectors: ``[0, v_a] = q ⊗ [0, v_b] ⊗ q*`` (eq. 18).
 
@@ -190,7 +389,12 @@ def quat_rotate(q_a_b: Any, v_b: Any) -> np.ndarray:
     -------
     v_a : (..., 3) array
     """
-    return _rotate(q_a_b, v_b, conjugate=False)
+    a, b = fast_vec(q_a_b, 4), fast_vec(v_b, 3)
+    if a is not None and b is not None:
+        r = _rotate1(a, b, False)
+        if r is not None:
+            return np.array(r)
+    return _rotate(q_a_b, v_b, False)
 
 
 def quat_rotate_inverse(q_a_b: Any, v_a: Any) -> np.ndarray:
@@ -210,21 +414,26 @@ def quat_rotate_inverse(q_a_b: Any, v_a: Any) -> np.ndarray:
     -------
     v_b : (..., 3) array
     """
-    return _rotate(q_a_b, v_a, conjugate=True)
-
-
-def _rotate(q: Any, v: Any, *, conjugate: bool) -> np.ndarray:
-    """``v + 2w (u × v) + 2u × (u × v)``: q ⊗ [0, v] ⊗ q* without forming products."""
-    q = _as_unit_quat(q, "q")
-    v = as_array(v, "v", (3,))
-    broadcast_batch("q", q, 1, "v", v, 1)
-    w = q[..., 0:1]
-    u = -q[..., 1:] if conjugate else q[..., 1:]
-    t = 2.0 * np.cross(u, v)
-    return v + w * t + np.cross(u, t)
+    a, b = fast_vec(q_a_b, 4), fast_vec(v_a, 3)
+    if a is not None and b is not None:
+        r = _rotate1(a, b, True)
+        if r is not None:
+            return np.array(r)
+    return _rotate(q_a_b, v_a, True)
 
 
 # --------------------------------------------------------------------------- matrices
+def _matrix1(a: Any) -> Any:
+    try:
+        r = kn.matrix_from_quat(S, *a)
+    except _FAIL:
+        return None
+    n2 = r[9]
+    if n2 >= 0.0 and abs(S.sqrt(n2) - 1.0) <= UNIT_NORM_TOL:   # False for NaN
+        return r[:9]
+    return None
+
+
 def matrix_from_quat(q: Any) -> np.ndarray:
     """Rotation matrix of a unit quaternion: ``R_a_b`` from ``q_a_b``.
 
@@ -239,10 +448,28 @@ def matrix_from_quat(q: Any) -> np.ndarray:
     -------
     R : (..., 3, 3) array
     """
-    q = _as_quat(q)
-    R, n2 = blockwise(matrix_from_quat_kernel, [q.reshape(-1, 4)], [9, 1])
-    check_unit_norm2(n2[:, 0].reshape(q.shape[:-1]), "q")
+    a = fast_vec(q, 4)
+    if a is not None:
+        r = _matrix1(a)
+        if r is not None:
+            return np.array(r).reshape(3, 3)
+    elif (f := fast_apply(_matrix1, ((q, _Q),))) is not None:
+        return _out(f, _M)
+    q = _as_quat(q, finite=False)   # NaN/Inf fail the norm check, which reports them
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        R, n2 = kn.run(kn.matrix_from_quat, [(q, _Q)], q.shape[:-1], [9, 1])
+    check_unit_norm2(n2[:, 0].reshape(q.shape[:-1]), "q", q)
     return R.reshape(*q.shape[:-1], 3, 3)
+
+
+def _from_matrix1(m: Any) -> Any:
+    try:
+        r = kn.quat_from_matrix(S, *m)
+    except _FAIL:
+        return None
+    if r[4] <= PROJECTION_TOL and abs(r[5] - 1.0) <= PROJECTION_TOL:   # False for NaN
+        return r[:4]
+    return None   # to be projected, or not a rotation: the batch path
 
 
 def quat_from_matrix(R: Any) -> np.ndarray:
@@ -256,28 +483,56 @@ def quat_from_matrix(R: Any) -> np.ndarray:
     ----------
     R : (..., 3, 3) array_like
         A rotation ``R_a_b``; validated with ``check_rotation_matrix`` (a reflection or a
-        non-orthonormal matrix raises; it is never silently projected).
+        matrix off SO(3) by more than ``ROTATION_TOL`` raises). A matrix that is accepted
+        but off SO(3) by more than rounding (``PROJECTION_TOL``, e.g. one stored in
+        float32) is first projected onto SO(3) as ``orthonormalize`` does, so the result
+        is the quaternion of the nearest rotation.
 
     Returns
     -------
     q : (..., 4) array, (w, x, y, z), unit, with ``w >= 0`` (``quat_canonical``)
     """
-    R = as_array(R, "R", (3, 3))
+    m = fast_mat(R, 3)
+    if m is not None:
+        r = _from_matrix1(m)
+        if r is not None:
+            return np.array(r)
+    elif (f := fast_apply(_from_matrix1, ((R, _M),))) is not None:
+        return _out(f, _Q)
+    R = as_array(R, "R", (3, 3), finite=False)   # NaN/Inf fail the check below
     batch = R.shape[:-2]
-    q, stats = blockwise(quat_from_matrix_kernel, [R.reshape(-1, 9)], [4, 2])
-    if ((stats[:, 0] > ROTATION_TOL) | (np.abs(stats[:, 1] - 1.0) > ROTATION_TOL)).any():
+    with np.errstate(invalid="ignore", over="ignore"):
+        q, stats = kn.run(kn.quat_from_matrix, [(R, _M)], batch, [4, 2])
+        off = np.abs(stats[:, 1] - 1.0)
+        ok = (stats[:, 0] <= ROTATION_TOL) & (off <= ROTATION_TOL)   # False for NaN
+    if not ok.all():
+        check_finite(R, "R", 2)
         check_rotation_matrix(R)  # raises, saying which property failed and where
+    proj = np.flatnonzero((stats[:, 0] > PROJECTION_TOL) | (off > PROJECTION_TOL))
+    if proj.size:
+        Rp = project_rows(R.reshape(-1, 9)[proj])
+        q[proj] = kn.blockwise(kn.quat_from_matrix, [Rp], [4, 2])[0]
     return q.reshape(*batch, 4)
 
 
 # --------------------------------------------------------------------------- axis-angle, exp/log
+def _axis_angle1(ax: Any, angle: Any) -> Any:
+    if not (finite(ax) and angle - angle == 0.0):
+        return None
+    try:
+        return kn.quat_from_axis_angle(S, *ax, angle)[:4]   # a zero axis divides by zero
+    except _FAIL:
+        return None
+
+
 def quat_from_axis_angle(axis: Any, angle: Any) -> np.ndarray:
     """``q = (cos(θ/2), ê sin(θ/2))`` (eq. 22), as MuJoCo's ``mju_axisAngle2Quat``.
 
     Parameters
     ----------
     axis : (..., 3) array_like
-        Rotation axis ê; normalized here (a zero axis raises).
+        Rotation axis ê; normalized here (a zero axis raises; any non-zero length works,
+        without overflow or underflow).
     angle : (...) array_like
         θ in radians, broadcastable against axis's batch shape.
 
@@ -285,20 +540,28 @@ def quat_from_axis_angle(axis: Any, angle: Any) -> np.ndarray:
     -------
     (..., 4) array, (w, x, y, z)
     """
+    a, t = fast_vec(axis, 3), fast_scalar(angle)
+    if a is not None and t is not None:
+        r = _axis_angle1(a, t)
+        if r is not None:
+            return np.array(r)
+    elif (f := fast_apply(_axis_angle1, ((axis, _V), (angle, _S)))) is not None:
+        return _out(f, _Q)
     axis = as_array(axis, "axis", (3,))
     angle = as_scalars(angle, "angle", plural=False)
-    n = np.linalg.norm(axis, axis=-1)
-    zero = n == 0
+    zero = (axis == 0.0).all(axis=-1)
     if zero.any():
         raise ValueError(f"axis has zero norm{first_index(zero)}; a rotation axis must be a "
                          f"non-zero vector")
-    half = 0.5 * angle
-    s = np.sin(half) / n
-    shape = np.broadcast_shapes(axis.shape[:-1], angle.shape)
-    q = np.empty((*shape, 4))
-    q[..., 0] = np.cos(half)
-    q[..., 1:] = axis * s[..., None]
-    return q
+    shape = broadcast_batch("axis", axis, 1, "angle", angle, 0)
+    with np.errstate(over="ignore"):   # squares that overflow are rescaled
+        (q, _) = kn.run(kn.quat_from_axis_angle, [(axis, _V), (angle, _S)], shape, [4, 1])
+    return q.reshape(*shape, 4)
+
+
+def _to_axis_angle1(a: Any) -> Any:
+    u = _unit1(a)
+    return None if u is None else kn.axis_angle_from_quat(S, *u)
 
 
 def axis_angle_from_quat(q: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -316,20 +579,28 @@ def axis_angle_from_quat(q: Any) -> tuple[np.ndarray, np.ndarray]:
         ``w >= 0`` is returned.
     angle : (...) array in [0, π]
     """
-    q = quat_canonical(_as_unit_quat(q))
-    v = q[..., 1:]
-    n = np.linalg.norm(v, axis=-1)
-    angle = 2.0 * np.arctan2(n, q[..., 0])
-    safe = n > 0
-    axis = np.where(safe[..., None], v / np.where(safe, n, 1.0)[..., None], 0.0)
-    axis[..., 0] = np.where(safe, axis[..., 0], 1.0)
-    return axis, angle
+    a = fast_vec(q, 4)
+    if a is not None:
+        r = _to_axis_angle1(a)
+        if r is not None:
+            return np.array(r[:3]), np.float64(r[3])
+    elif (f := fast_apply(_to_axis_angle1, ((q, _Q),))) is not None:
+        out = _out(f, (4,))
+        return out[..., :3].copy(), out[..., 3].copy()
+    q = _as_unit_quat(q)
+    axis, angle = kn.run(kn.axis_angle_from_quat, [(q, _Q)], q.shape[:-1], [3, 1])
+    return axis.reshape(*q.shape[:-1], 3), _scalar_out(angle, q.shape[:-1])
+
+
+def _exp1(r: Any) -> Any:
+    return kn.quat_exp(S, *r) if finite(r) else None
 
 
 def quat_exp(rotvec: Any) -> np.ndarray:
     """Unit quaternion of a rotation vector θ = θ ê: ``exp([0, θ/2]) = (cos(θ/2), ê sin(θ/2))``.
 
-    Same as ``quat_from_rotvec``. Exact at θ = 0 (no division by zero).
+    Same as ``quat_from_rotvec``. Exact at θ = 0 (no division by zero); ``|θ|`` is computed
+    without overflow, so any finite rotation vector gives a unit quaternion.
 
     Parameters
     ----------
@@ -339,15 +610,22 @@ def quat_exp(rotvec: Any) -> np.ndarray:
     -------
     (..., 4) array, (w, x, y, z)
     """
+    a = fast_vec(rotvec, 3)
+    if a is not None:
+        r = _exp1(a)
+        if r is not None:
+            return np.array(r)
+    elif (f := fast_apply(_exp1, ((rotvec, _V),))) is not None:
+        return _out(f, _Q)
     r = as_array(rotvec, "rotvec", (3,))
-    theta = np.sqrt(r[..., 0] ** 2 + r[..., 1] ** 2 + r[..., 2] ** 2)
-    half = 0.5 * theta
-    # sin(θ/2)/θ = ½ sinc(θ/(2π)), exact at 0
-    k = 0.5 * np.sinc(half / np.pi)
-    q = np.empty((*r.shape[:-1], 4))
-    q[..., 0] = np.cos(half)
-    q[..., 1:] = r * k[..., None]
-    return q
+    with np.errstate(over="ignore"):   # squares that overflow are rescaled
+        (q,) = kn.run(kn.quat_exp, [(r, _V)], r.shape[:-1], [4])
+    return q.reshape(*r.shape[:-1], 4)
+
+
+def _log1(a: Any) -> Any:
+    u = _unit1(a)
+    return None if u is None else kn.quat_log(S, *u)
 
 
 def quat_log(q: Any) -> np.ndarray:
@@ -364,19 +642,27 @@ def quat_log(q: Any) -> np.ndarray:
     -------
     (..., 3) array, radians
     """
+    a = fast_vec(q, 4)
+    if a is not None:
+        r = _log1(a)
+        if r is not None:
+            return np.array(r)
+    elif (f := fast_apply(_log1, ((q, _Q),))) is not None:
+        return _out(f, _V)
     q = _as_unit_quat(q)
-    w = q[..., 0]
-    sign = np.where(w < 0, -1.0, 1.0)
-    w = w * sign
-    v = q[..., 1:] * sign[..., None]
-    n = np.sqrt(v[..., 0] ** 2 + v[..., 1] ** 2 + v[..., 2] ** 2)
-    safe = n > 0
-    k = np.where(safe, 2.0 * np.arctan2(n, w) / np.where(safe, n, 1.0), 2.0 / np.maximum(w, 1.0))
-    return v * k[..., None]
+    (r,) = kn.run(kn.quat_log, [(q, _Q)], q.shape[:-1], [3])
+    return r.reshape(*q.shape[:-1], 3)
 
 
 quat_from_rotvec = quat_exp
 rotvec_from_quat = quat_log
+
+
+def _angle_between1(a: Any, b: Any) -> Any:
+    u, v = _unit1(a), _unit1(b)
+    if u is None or v is None:
+        return None
+    return (kn.quat_angle_between(S, *u, *v),)
 
 
 def quat_angle_between(p: Any, q: Any) -> np.ndarray:
@@ -392,11 +678,26 @@ def quat_angle_between(p: Any, q: Any) -> np.ndarray:
     -------
     (...) array
     """
+    a, b = fast_vec(p, 4), fast_vec(q, 4)
+    if a is not None and b is not None:
+        r = _angle_between1(a, b)
+        if r is not None:
+            return np.float64(r[0])
+    elif (f := fast_apply(_angle_between1, ((p, _Q), (q, _Q)))) is not None:
+        return _out(f, ())
     p = _as_unit_quat(p, "p")
     q = _as_unit_quat(q, "q")
-    d = quat_multiply(quat_conjugate(p), q)
-    n = np.sqrt(d[..., 1] ** 2 + d[..., 2] ** 2 + d[..., 3] ** 2)
-    return 2.0 * np.arctan2(n, np.abs(d[..., 0]))
+    shape = broadcast_batch("p", p, 1, "q", q, 1)
+    (d,) = kn.run(kn.quat_angle_between, [(p, _Q), (q, _Q)], shape, [1])
+    return _scalar_out(d, shape)
+
+
+def _slerp1(a: Any, b: Any, t: Any) -> Any:
+    u, v = _unit1(a), _unit1(b)
+    if u is None or v is None or not t - t == 0.0:
+        return None
+    r = kn.quat_slerp(S, *u, *v, t)
+    return r[:4] if r[4] == 0.0 else None
 
 
 def quat_slerp(p: Any, q: Any, t: Any) -> np.ndarray:
@@ -416,13 +717,44 @@ def quat_slerp(p: Any, q: Any, t: Any) -> np.ndarray:
     -------
     (..., 4) array
     """
+    a, b, s = fast_vec(p, 4), fast_vec(q, 4), fast_scalar(t)
+    if a is not None and b is not None and s is not None:
+        r = _slerp1(a, b, s)
+        if r is not None:
+            return np.array(r)
+    elif (f := fast_apply(_slerp1, ((p, _Q), (q, _Q), (t, _S)))) is not None:
+        return _out(f, _Q)
     p = _as_unit_quat(p, "p")
     q = _as_unit_quat(q, "q")
     t = as_scalars(t, "t", plural=False)
-    dot = np.sum(p * q, axis=-1)
-    q = np.where((dot < 0)[..., None], -q, q)
-    r = quat_log(quat_multiply(quat_conjugate(p), q))
-    return quat_multiply(p, quat_exp(r * t[..., None]))
+    shape = broadcast_batch("p", p, 1, "q", q, 1)
+    shape = _broadcast_scalar(shape, "p and q", t, "t")
+    with np.errstate(over="ignore", invalid="ignore"):   # overflow: reported below
+        out, big = kn.run(kn.quat_slerp, [(p, _Q), (q, _Q), (t, _S)], shape, [4, 1])
+    bad = ~np.isfinite(big[:, 0].reshape(shape))
+    if bad.any():
+        tb = np.broadcast_to(t, shape)[bad].ravel()[0]
+        raise ValueError(f"t is too large{first_index(bad)}: t = {tb:.6g} times the angle "
+                         f"between p and q overflows; slerp needs a finite interpolated angle")
+    return out.reshape(*shape, 4)
+
+
+def _broadcast_scalar(shape: tuple[int, ...], what: str, s: np.ndarray, name: str
+                      ) -> tuple[int, ...]:
+    try:
+        return np.broadcast_shapes(shape, s.shape)
+    except ValueError:
+        raise ValueError(f"cannot broadcast {name} with shape {s.shape} against the batch "
+                         f"shape {shape} of {what}") from None
+
+
+def _integrate1(a: Any, b: Any, h: float, body: bool) -> Any:
+    u = _unit1(a)
+    if u is None or not (h - h == 0.0 and finite(b)):   # no NaN into NumPy's sin/cos
+        return None
+    r = kn.quat_integrate(S, *u, *b, h, body=body)
+    # r[4] is NaN where omega * dt is not finite (NaN/Inf omega or dt, or overflow)
+    return r[:4] if r[4] == 0.0 else None
 
 
 def quat_integrate(q: Any, omega: Any, dt: Any, *,
@@ -447,12 +779,37 @@ def quat_integrate(q: Any, omega: Any, dt: Any, *,
     Returns
     -------
     (..., 4) array, unit, (w, x, y, z)
+
+    Raises
+    ------
+    ValueError
+        Also when ``omega * dt`` overflows (the rotation angle is not a finite number).
     """
     if frame not in ("body", "world"):
         raise ValueError(f"frame must be 'body' or 'world', got {frame!r}")
+    body = frame == "body"
+    a, b, h = fast_vec(q, 4), fast_vec(omega, 3), fast_scalar(dt)
+    if a is not None and b is not None and h is not None:
+        r = _integrate1(a, b, h, body)
+        if r is not None:
+            return np.array(r)
+    elif (f := fast_apply(lambda a, b, h: _integrate1(a, b, h, body),
+                          ((q, _Q), (omega, _V), (dt, _S)))) is not None:
+        return _out(f, _Q)
     q = _as_unit_quat(q)
     omega = as_array(omega, "omega", (3,))
     dt = as_scalars(dt, "dt", plural=False)
-    dq = quat_exp(omega * dt[..., None])
-    out = quat_multiply(q, dq) if frame == "body" else quat_multiply(dq, q)
-    return out / np.sqrt(_norm2(out))[..., None]
+    shape = broadcast_batch("q", q, 1, "omega", omega, 1)
+    shape = _broadcast_scalar(shape, "q and omega", dt, "dt")
+    with np.errstate(over="ignore", invalid="ignore"):   # overflow: reported below
+        out, big = kn.run(kn.quat_integrate, [(q, _Q), (omega, _V), (dt, _S)], shape,
+                          [4, 1], body=body)
+    bad = ~np.isfinite(big[:, 0].reshape(shape))
+    if bad.any():
+        i = int(np.flatnonzero(bad.ravel())[0])
+        w = np.broadcast_to(omega, (*shape, 3)).reshape(-1, 3)[i]
+        h = float(np.broadcast_to(dt, shape).ravel()[i])
+        raise ValueError(f"omega * dt overflows{first_index(bad)}: omega = "
+                         f"{np.array2string(w, precision=3)} rad/s times dt = {h:.3g} s is "
+                         f"not a finite rotation angle")
+    return out.reshape(*shape, 4)

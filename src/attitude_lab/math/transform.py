@@ -11,9 +11,28 @@ from typing import Any
 
 import numpy as np
 
-from attitude_lab.math._validate import as_array, broadcast_batch, first_index
-from attitude_lab.math.quaternion import matrix_from_quat
-from attitude_lab.math.rotation import ROTATION_TOL, check_rotation_matrix
+from attitude_lab.math import _kernels as kn
+from attitude_lab.math._kernels import SCALAR as S
+from attitude_lab.math._validate import (
+    as_array,
+    broadcast_batch,
+    check_tolerance,
+    fast_apply,
+    fast_mat,
+    fast_vec,
+    finite,
+    first_index,
+)
+from attitude_lab.math.quaternion import _matrix1, matrix_from_quat
+from attitude_lab.math.rotation import ROTATION_TOL, _valid1, check_rotation_matrix
+
+_T, _V = (4, 4), (3,)
+
+
+def _valid_t1(t: Any, atol: float) -> bool:
+    """Fast path: whether 16 floats are a homogeneous transform within ``atol``."""
+    return (finite(t) and kn.transform_last_row_error(S, *t) <= atol
+            and _valid1((t[0], t[1], t[2], t[4], t[5], t[6], t[8], t[9], t[10]), atol))
 
 
 def transform_from(R: Any, p: Any) -> np.ndarray:
@@ -30,14 +49,14 @@ def transform_from(R: Any, p: Any) -> np.ndarray:
     -------
     T_a_b : (..., 4, 4) array
     """
+    m, v = fast_mat(R, 3), fast_vec(p, 3)
+    if m is not None and v is not None and _valid1(m, ROTATION_TOL) and finite(v):
+        return np.array(kn.transform_from(S, *m, *v)).reshape(4, 4)
     R = check_rotation_matrix(R)
     p = as_array(p, "p", (3,))
     shape = broadcast_batch("R", R, 2, "p", p, 1)
-    T = np.zeros((*shape, 4, 4))
-    T[..., :3, :3] = R
-    T[..., :3, 3] = p
-    T[..., 3, 3] = 1.0
-    return T
+    (T,) = kn.run(kn.transform_from, [(R, (3, 3)), (p, _V)], shape, [16])
+    return T.reshape(*shape, 4, 4)
 
 
 def transform_from_quat(q: Any, p: Any) -> np.ndarray:
@@ -45,6 +64,11 @@ def transform_from_quat(q: Any, p: Any) -> np.ndarray:
 
     q : (..., 4), p : (..., 3) -> (..., 4, 4).
     """
+    a, v = fast_vec(q, 4), fast_vec(p, 3)
+    if a is not None and v is not None and finite(v):
+        m = _matrix1(a)
+        if m is not None:
+            return np.array(kn.transform_from(S, *m, *v)).reshape(4, 4)
     return transform_from(matrix_from_quat(q), p)
 
 
@@ -52,10 +76,16 @@ def check_transform(T: Any, atol: float = ROTATION_TOL, *, name: str = "T") -> n
     """Validate homogeneous transforms; return them as float64 or raise saying what failed.
 
     Checks the shape (..., 4, 4), finiteness, the last row ``[0, 0, 0, 1]`` (within
-    ``atol``) and that the upper-left 3x3 block is a rotation.
+    ``atol``) and that the upper-left 3x3 block is a rotation. ``atol`` is a number >= 0
+    (NaN or negative raise ``ValueError``).
     """
+    atol = check_tolerance(atol)
+    t = fast_mat(T, 4)
+    if t is not None and _valid_t1(t, atol):
+        return T if type(T) is np.ndarray else np.array(t).reshape(4, 4)
     T = as_array(T, name, (4, 4))
-    last = np.abs(T[..., 3, :] - np.array([0.0, 0.0, 0.0, 1.0])).max(axis=-1)
+    (last,) = kn.run(kn.transform_last_row_error, [(T, _T)], T.shape[:-2], [1])
+    last = last.reshape(T.shape[:-2])
     bad = last > atol
     if bad.any():
         row = np.reshape(T, (-1, 4, 4))[np.flatnonzero(np.ravel(bad))[0], 3]
@@ -70,13 +100,21 @@ def transform_inverse(T: Any) -> np.ndarray:
 
     T : (..., 4, 4) -> (..., 4, 4).
     """
+    t = fast_mat(T, 4)
+    if t is not None and _valid_t1(t, ROTATION_TOL):
+        r = kn.transform_inverse(S, *t)
+        if finite(r):
+            return np.array(r).reshape(4, 4)
     T = check_transform(T)
-    Rt = np.swapaxes(T[..., :3, :3], -1, -2)
-    out = np.zeros_like(T)
-    out[..., :3, :3] = Rt
-    out[..., :3, 3] = -np.einsum("...ij,...j->...i", Rt, T[..., :3, 3])
-    out[..., 3, 3] = 1.0
-    return out
+    (out,) = kn.run(kn.transform_inverse, [(T, _T)], T.shape[:-2], [16])
+    return out.reshape(T.shape)
+
+
+def _points1(t: Any, v: Any) -> Any:
+    if not _valid_t1(t, ROTATION_TOL):
+        return None
+    r = kn.transform_points(S, *t, *v)
+    return r if finite(r) else None
 
 
 def transform_points(T_a_b: Any, points_b: Any) -> np.ndarray:
@@ -93,7 +131,16 @@ def transform_points(T_a_b: Any, points_b: Any) -> np.ndarray:
     -------
     points_a : (..., 3) array
     """
+    t, v = fast_mat(T_a_b, 4), fast_vec(points_b, 3)
+    if t is not None and v is not None:
+        r = _points1(t, v)
+        if r is not None:
+            return np.array(r)
+    elif (f := fast_apply(_points1, ((T_a_b, _T), (points_b, _V)))) is not None:
+        batch, rows = f
+        return np.array(rows).reshape(*batch, 3)
     T = check_transform(T_a_b, name="T")
     p = as_array(points_b, "points", (3,), plural=True)
-    broadcast_batch("T", T, 2, "points", p, 1)
-    return np.einsum("...ij,...j->...i", T[..., :3, :3], p) + T[..., :3, 3]
+    shape = broadcast_batch("T", T, 2, "points", p, 1)
+    (out,) = kn.run(kn.transform_points, [(T, _T), (p, _V)], shape, [3])
+    return out.reshape(*shape, 3)
