@@ -4,8 +4,9 @@ Measured in the same run, on the bundled quadrotor at its timestep:
 
 - controller cost: one call of the flight policy (IMU read, estimator update, position and
   attitude controller, mixer, series bookkeeping) on a hovering state, for both attitude
-  controllers and both math backends (``float``: the per-step default; ``project``: the
-  same code on the project's vectorized quaternion functions), against one ``mj_step``;
+  controllers, against one ``mj_step`` of the bare quadrotor. The quaternion operations are
+  the project's own functions on one rotation (their single-input fast path). Goal
+  (issue 11): the quaternion controller at most ``GOAL_X_MJ_STEP`` times ``mj_step``;
 - demo: the ``flip`` scenario through :func:`attitude_lab.pipeline.execute` — every check on
   every step, the scenario's metrics and, if the recorder is available, an .rrd — against
   the SAME simulation without control: the controls the demo produced, replayed open-loop
@@ -31,12 +32,15 @@ from attitude_lab.sim.harness import Simulation
 from attitude_lab.sim.models import load_model
 from attitude_lab.sim.policies import SequencePolicy
 
+#: The quaternion controller's cost per step, at most this many bare mj_steps (issue 11).
+GOAL_X_MJ_STEP = 10.0
+
 
 def _args(extra: list[str]) -> argparse.Namespace:
     return build_parser().parse_args(["run", "quadrotor", *extra])
 
 
-def controller_cost(calls: int, repeat: int) -> None:
+def controller_cost(calls: int, repeat: int) -> bool:
     model, name = load_model("quadrotor")
     spec = get_scenario("hover")
     sim = Simulation(model, name=name, keyframe=spec.keyframe)
@@ -48,23 +52,32 @@ def controller_cost(calls: int, repeat: int) -> None:
     mujoco.mj_resetDataKeyframe(m, d2, sim.keyframe)
     t_step = min(_time(lambda: step(m, d2), calls) for _ in range(repeat))
     print(f"mj_step (quadrotor, {m.opt.timestep:g} s): {1e6 * t_step:7.2f} us")
-    print(f"{'controller':<11} {'math':<8} {'us/step':>8} {'x mj_step':>10}")
+    print(f"{'controller':<11} {'us/step':>8} {'x mj_step':>10}")
+    ok = True
     for controller in ("quaternion", "euler"):
-        for backend in ("float", "project"):
-            args = _args(["--scenario", "hover", "--controller", controller,
-                          "--flight-math", backend])
-            run = spec.start(sim.info, seed=0, args=args, duration=calls * m.opt.timestep)
-            pol = run.policy
-            pol.reset(sim.info)
-            k = iter(range(10 ** 9))
-            qpos, qvel, sens = d.qpos, d.qvel, d.sensordata
+        args = _args(["--scenario", "hover", "--controller", controller])
+        run = spec.start(sim.info, seed=0, args=args, duration=calls * m.opt.timestep)
+        pol = run.policy
+        pol.reset(sim.info)
+        k = iter(range(10 ** 9))
+        qpos, qvel, sens = d.qpos, d.qvel, d.sensordata
 
-            def call(pol=pol, k=k, qpos=qpos, qvel=qvel, sens=sens):
-                pol(next(k), 0.0, qpos, qvel, sens)
+        def call(pol=pol, k=k, qpos=qpos, qvel=qvel, sens=sens):
+            pol(next(k), 0.0, qpos, qvel, sens)
 
-            t = min(_time(call, calls // (10 if backend == "project" else 1))
-                    for _ in range(repeat))
-            print(f"{controller:<11} {backend:<8} {1e6 * t:8.2f} {t / t_step:10.1f}")
+        # mj_step and the controller interleaved, so that both see the same machine load
+        t, t_ref = [], []
+        for _ in range(repeat):
+            t.append(_time(call, calls // repeat))
+            t_ref.append(_time(lambda: step(m, d2), calls // repeat))
+        t_c, t_s = min(t), min([*t_ref, t_step])
+        x = t_c / t_s
+        note = ""
+        if controller == "quaternion":
+            ok = x <= GOAL_X_MJ_STEP
+            note = f"  goal <= {GOAL_X_MJ_STEP:g}x: {'met' if ok else 'MISSED'}"
+        print(f"{controller:<11} {1e6 * t_c:8.2f} {x:10.1f}{note}")
+    return ok
 
 
 def _time(fn, n: int) -> float:
@@ -135,9 +148,9 @@ def main() -> int:
     ap.add_argument("--calls", type=int, default=20000)
     ap.add_argument("--no-record", action="store_true", help="demo without the recorder")
     a = ap.parse_args()
-    controller_cost(a.calls, a.repeat)
+    ok = controller_cost(a.calls, a.repeat)
     demo(a.repeat, not a.no_record)
-    return 0
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

@@ -15,7 +15,6 @@ from attitude_lab.flight.control import (
     QuaternionAttitudeController,
     attitude_from_thrust,
 )
-from attitude_lab.flight.quatops import FLOAT, PROJECT
 from attitude_lab.flight.scenarios import step_response
 
 J = np.diag([0.0076, 0.0077, 0.0131])
@@ -92,15 +91,92 @@ def test_euler_controller_agrees_near_hover_and_breaks_at_the_lock():
     assert np.linalg.norm(b) > 10 * np.linalg.norm(a)
 
 
-@pytest.mark.parametrize("cls", [QuaternionAttitudeController, EulerAttitudeController])
-def test_backends_agree(cls):
+def _mj(fn, n, *args):
+    import mujoco
+
+    out = np.empty(n)
+    getattr(mujoco, fn)(out, *(a if isinstance(a, str) else np.asarray(a, dtype=np.float64)
+                               for a in args))
+    return out
+
+
+def test_quaternion_controller_is_the_geometric_law_computed_with_mujoco():
+    """τ = J(−K_p e_R − K_d (ω − ω_d^b) + α_d^b − ω × ω_d^b) + ω × Jω with the error
+    rotation q_e = q_d* ⊗ q (w >= 0), e_R = 2 vec(q_e) and the desired rates moved into the
+    body frame, ω_d^b = R(q_e)ᵀ ω_d — every rotation done by MuJoCo's mju_* functions."""
     r = np.random.default_rng(1)
-    a, b = cls(J, ops=FLOAT), cls(J, ops=PROJECT)
-    for _ in range(50):
+    c = QuaternionAttitudeController(J)
+    kp, kd = np.array(c.gains.kp), np.array(c.gains.kd)
+    for _ in range(200):
         q, q_d = al.quat_normalize(r.standard_normal((2, 4)))
         w, wd, ad = r.standard_normal((3, 3))
-        np.testing.assert_allclose(a.torque(q, w, q_d, wd, ad), b.torque(q, w, q_d, wd, ad),
-                                   rtol=1e-9, atol=1e-12)
+        qe = _mj("mju_mulQuat", 4, _mj("mju_negQuat", 4, q_d), q)
+        qe = -qe if qe[0] < 0 else qe
+        qe_inv = _mj("mju_negQuat", 4, qe)
+        od, a_d = _mj("mju_rotVecQuat", 3, wd, qe_inv), _mj("mju_rotVecQuat", 3, ad, qe_inv)
+        u = -kp * 2.0 * qe[1:] - kd * (w - od) + a_d - np.cross(w, od)
+        want = J @ u + np.cross(w, J @ w)
+        np.testing.assert_allclose(c.torque(q, w, q_d, wd, ad), want, rtol=1e-12, atol=1e-14)
+        angle = np.linalg.norm(_mj("mju_subQuat", 3, q, q_d))
+        assert c.error_angle == pytest.approx(angle, abs=1e-12)
+
+
+def test_euler_controller_is_the_textbook_law_in_matrix_form():
+    """η = (ψ, θ, φ) from MuJoCo's mju_euler2Quat (intrinsic 'zyx'), ω = W(η) η̇,
+    η̈ = η̈_d + K_p (η_d − η) + K_d (η̇_d − η̇), ω̇ = W η̈ + Ẇ η̇, τ = J ω̇ + ω × Jω — with
+    W⁻¹ by a linear solve and Ẇ by differentiating W, instead of the controller's
+    expanded scalar formulas."""
+    r = np.random.default_rng(2)
+    c = EulerAttitudeController(J)
+    kp, kd = np.array(c.gains.kp), np.array(c.gains.kd)
+
+    def W(eta):
+        _, th, ph = eta
+        return np.array([[-np.sin(th), 0.0, 1.0],
+                         [np.cos(th) * np.sin(ph), np.cos(ph), 0.0],
+                         [np.cos(th) * np.cos(ph), -np.sin(ph), 0.0]])
+
+    def W_dot(eta, eta_dot):
+        _, th, ph = eta
+        _, thd, phd = eta_dot
+        dth = np.array([[-np.cos(th), 0, 0], [-np.sin(th) * np.sin(ph), 0, 0],
+                        [-np.sin(th) * np.cos(ph), 0, 0]])
+        dph = np.array([[0, 0, 0], [np.cos(th) * np.cos(ph), -np.sin(ph), 0],
+                        [-np.cos(th) * np.sin(ph), -np.cos(ph), 0]])
+        return dth * thd + dph * phd
+
+    for _ in range(200):
+        eta = r.uniform([-3, -1.4, -3], [3, 1.4, 3])
+        eta_d = r.uniform([-3, -1.4, -3], [3, 1.4, 3])
+        q, q_d = _mj("mju_euler2Quat", 4, eta, "zyx"), _mj("mju_euler2Quat", 4, eta_d, "zyx")
+        w, wd, ad = r.standard_normal((3, 3))
+        tau = np.array(c.torque(q, w, q_d, wd, ad))
+        np.testing.assert_allclose(c.euler, eta, atol=1e-12)
+        np.testing.assert_allclose(c.euler_d, eta_d, atol=1e-12)
+        rate = np.linalg.solve(W(eta), w)
+        rate_d = np.linalg.solve(W(eta_d), wd)
+        acc_d = np.linalg.solve(W(eta_d), ad)
+        err = eta_d - eta
+        err[0] = (err[0] + np.pi) % (2 * np.pi) - np.pi          # only yaw is wrapped
+        k_p, k_d = kp[[2, 1, 0]], kd[[2, 1, 0]]                   # (ψ, θ, φ) ↔ (z, y, x)
+        eta_dd = acc_d + k_p * err + k_d * (rate_d - rate)
+        w_dot = W(eta) @ eta_dd + W_dot(eta, rate) @ rate
+        want = J @ w_dot + np.cross(w, J @ w)
+        np.testing.assert_allclose(tau, want, rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("pitch", [math.pi / 2, -math.pi / 2])
+def test_euler_controller_angles_at_gimbal_lock(pitch):
+    """At pitch ±90° the roll is set to 0 and the yaw takes the rest: the angles still give
+    MuJoCo's rotation back."""
+    c = EulerAttitudeController(J)
+    for yaw, roll in [(0.3, 0.0), (-2.0, 0.5), (3.0, -1.0)]:
+        q = _mj("mju_euler2Quat", 4, [yaw, pitch, roll], "zyx")
+        c.torque(q, (0.0, 0.0, 0.0), al.quat_identity())
+        psi, theta, phi = c.euler
+        assert phi == 0.0 and theta == pytest.approx(pitch, abs=1e-7)
+        back = _mj("mju_euler2Quat", 4, [psi, theta, phi], "zyx")
+        assert float(al.quat_angle_between(back, q)) < 1e-7
 
 
 def test_attitude_from_thrust():
@@ -192,9 +268,18 @@ def test_euler_controller_fails_both_flips():
     assert m["flip_pitch_tracking_error_max_deg"] > 90.0
 
 
-def test_flight_with_the_project_math_backend_is_the_same_flight():
-    a, _ = fly("flip", duration=2.6)
-    b, _ = fly("flip", duration=2.6, flight_math="project")
-    n = a.n_steps
-    for k in ("control/torque_body_Nm", "estimate/q_world_body", "control/thrust_N"):
-        np.testing.assert_allclose(a.series[k][:n], b.series[k][:n], rtol=1e-7, atol=1e-9)
+def test_flight_error_series_against_mujoco():
+    """The controller's attitude error and the estimator's error, as recorded every step,
+    are the angles between MuJoCo's attitude of that step and the set-point / the estimate
+    (MuJoCo's mju_subQuat: the rotation vector between two quaternions)."""
+    run, _ = fly("flip", duration=2.6)
+    n = run.n_steps
+    s = run.series
+    q_true = run._truth["q"][:n]
+    for k in range(0, n, 7):
+        sp = np.linalg.norm(_mj("mju_subQuat", 3, q_true[k], s["setpoint/q_world_body"][k]))
+        est = np.linalg.norm(_mj("mju_subQuat", 3, q_true[k], s["estimate/q_world_body"][k]))
+        assert s["control/attitude_error_deg"][k, 0] == pytest.approx(math.degrees(sp),
+                                                                       abs=1e-9)
+        assert s["estimate/error_deg"][k, 0] == pytest.approx(math.degrees(est), abs=1e-9)
+    assert np.nanmax(s["control/attitude_error_deg"][:n]) > 1.0   # the flip really flew

@@ -1,4 +1,5 @@
-"""IMU model, float/project quaternion backends, and the attitude estimators' error bounds."""
+"""IMU model and the attitude estimators: single steps against MuJoCo's own functions and
+analytic results, error bounds in flight."""
 
 from __future__ import annotations
 
@@ -12,7 +13,6 @@ import attitude_lab as al
 from attitude_lab.errors import UsageError
 from attitude_lab.flight.estimation import ComplementaryFilter, MahonyFilter, make_estimator
 from attitude_lab.flight.imu import Imu, ImuSpec, bias_vector, imu_layout
-from attitude_lab.flight.quatops import FLOAT, PROJECT
 
 G = 9.81
 
@@ -21,34 +21,75 @@ def _rand_quats(n, seed=0):
     return al.quat_normalize(rng(seed).standard_normal((n, 4)))
 
 
-# --------------------------------------------------------------------------- backends
-def test_float_ops_match_the_project_math():
-    qs = _rand_quats(200, 1)
-    ps = _rand_quats(200, 2)
-    vs = rng(3).standard_normal((200, 3))
-    for q, p, v in zip(qs, ps, vs, strict=True):
-        np.testing.assert_allclose(FLOAT.multiply(p, q), al.quat_multiply(p, q), atol=1e-15)
-        np.testing.assert_allclose(FLOAT.rotate(q, v), al.quat_rotate(q, v), atol=1e-14)
-        np.testing.assert_allclose(FLOAT.rotate_inverse(q, v), al.quat_rotate_inverse(q, v),
-                                   atol=1e-14)
-        np.testing.assert_allclose(FLOAT.exp(v), al.quat_exp(v), atol=1e-15)
-        np.testing.assert_allclose(FLOAT.integrate(q, v, 0.002),
-                                   al.quat_integrate(q, v, 0.002, frame="body"), atol=1e-15)
-        np.testing.assert_allclose(FLOAT.euler_zyx(q), PROJECT.euler_zyx(q), atol=1e-12)
-    for r in ([0, 0, 0], [1e-9, 0, 0], [0, 3e-5, 1e-6]):
-        np.testing.assert_allclose(FLOAT.exp(r), al.quat_exp(r), atol=1e-17)
+# --------------------------------------------------------------------------- one step
+def _mj_integrate(q, omega, dt):
+    import mujoco
+
+    out = np.array(q, dtype=np.float64)
+    mujoco.mju_quatIntegrate(out, np.asarray(omega, dtype=np.float64), dt)
+    return out
 
 
-@pytest.mark.parametrize("pitch", [math.pi / 2, -math.pi / 2])
-def test_float_euler_at_gimbal_lock(pitch):
-    for yaw, roll in [(0.3, 0.0), (-2.0, 0.5), (3.0, -1.0)]:
-        q = al.quat_from_euler([yaw, pitch, roll], "zyx", intrinsic=True)
-        got = FLOAT.euler_zyx(q)
-        assert got[2] == 0.0 and got[1] == pytest.approx(pitch, abs=1e-7)
-        # the angles still reproduce the rotation
-        back = al.quat_from_euler(got, "zyx", intrinsic=True)
-        assert float(al.quat_angle_between(back, q)) < 1e-7
-        np.testing.assert_allclose(got, PROJECT.euler_zyx(q), atol=1e-7)
+def _mj_rotate(q, v):
+    import mujoco
+
+    out = np.empty(3)
+    mujoco.mju_rotVecQuat(out, np.asarray(v, dtype=np.float64), np.asarray(q, dtype=np.float64))
+    return out
+
+
+def _mj_conj(q):
+    import mujoco
+
+    out = np.empty(4)
+    mujoco.mju_negQuat(out, np.asarray(q, dtype=np.float64))
+    return out
+
+
+@pytest.mark.parametrize("name", ["complementary", "mahony"])
+def test_gyro_prediction_is_mujocos_integrator(name):
+    """Without accelerometer (an all-zero reading is skipped), one update is MuJoCo's
+    ``mju_quatIntegrate`` (q ⊗ exp(ω dt / 2)) of the gyro rate."""
+    qs = _rand_quats(300, 11)
+    ws = rng(12).normal(scale=3.0, size=(300, 3))
+    for q, w, dt in zip(qs, ws, np.geomspace(1e-4, 0.05, 300), strict=True):
+        est = make_estimator(name, q)
+        got = est.update(tuple(w), (0.0, 0.0, 0.0), float(dt))
+        np.testing.assert_allclose(got, _mj_integrate(q, w, dt), atol=2e-16)
+        assert est.accel_used is False
+
+
+def test_complementary_correction_is_the_shortest_tilt_rotation():
+    """With tau = dt the whole correction is applied: afterwards the estimate's "up" is the
+    measured one (R(q) a / |a| = e_z), and the correction is about a horizontal axis (the
+    heading, which gravity cannot see, is untouched)."""
+    r = rng(13)
+    for q0 in _rand_quats(100, 14):
+        q_true = al.quat_multiply(al.quat_exp(np.append(r.normal(scale=0.2, size=2), 0.0)), q0)
+        accel = _mj_rotate(_mj_conj(q_true), [0.0, 0.0, G])   # specific force at rest, body
+        f = ComplementaryFilter(q0, tau=0.002)
+        q = f.update((0.0, 0.0, 0.0), tuple(accel), 0.002)
+        assert f.accel_used
+        np.testing.assert_allclose(_mj_rotate(q, accel / G), [0.0, 0.0, 1.0], atol=1e-12)
+        correction = al.quat_multiply(q, al.quat_conjugate(q0))   # world frame
+        assert abs(correction[3]) < 1e-12
+
+
+def test_mahony_step_against_mujoco_primitives():
+    """One Mahony update written out with MuJoCo's functions: v = R(q)ᵀ e_z, e = a × v,
+    b ← b − k_I e dt, q ← mju_quatIntegrate(q, ω − b + k_P e, dt)."""
+    r = rng(15)
+    for q0, w in zip(_rand_quats(200, 16), r.normal(size=(200, 3)), strict=True):
+        q_true = al.quat_multiply(q0, al.quat_exp(r.normal(scale=0.03, size=3)))
+        accel = _mj_rotate(_mj_conj(q_true), [0.0, 0.0, G])
+        m = MahonyFilter(q0, kp=1.3, ki=0.4, bias_gate=1.0)
+        m.bias = tuple(r.normal(scale=0.01, size=3))
+        b0 = np.array(m.bias)
+        got = m.update(tuple(w), tuple(accel), 0.004)
+        v = _mj_rotate(_mj_conj(q0), [0.0, 0.0, 1.0])
+        e = np.cross(accel / np.linalg.norm(accel), v)
+        np.testing.assert_allclose(m.bias, b0 - 0.4 * e * 0.004, atol=1e-16)
+        np.testing.assert_allclose(got, _mj_integrate(q0, w - b0 + 1.3 * e, 0.004), atol=1e-15)
 
 
 def _synthetic(n, dt, seed, *, gyro_noise=0.0, accel_noise=0.0, bias=(0, 0, 0)):
@@ -76,16 +117,6 @@ def _run(est, gyro, acc, dt):
     for k in range(1, len(gyro)):
         out[k] = est.update(gyro[k], acc[k], dt)
     return out
-
-
-@pytest.mark.parametrize("name", ["complementary", "mahony"])
-def test_backends_give_the_same_estimates(name):
-    dt = 0.002
-    q, gyro, acc = _synthetic(1500, dt, 4, gyro_noise=0.01, accel_noise=0.1,
-                              bias=(0.01, -0.02, 0.005))
-    a = _run(make_estimator(name, q[0], ops=FLOAT), gyro, acc, dt)
-    b = _run(make_estimator(name, q[0], ops=PROJECT), gyro, acc, dt)
-    np.testing.assert_allclose(a, b, atol=1e-12)
 
 
 # --------------------------------------------------------------------------- estimators

@@ -5,8 +5,6 @@
   controllers, position controller.
 - :mod:`~attitude_lab.flight.imu` — gyro/accelerometer with seeded noise and bias.
 - :mod:`~attitude_lab.flight.estimation` — complementary and Mahony filters.
-- :mod:`~attitude_lab.flight.quatops` — the per-step quaternion operations (project math or
-  its plain-float twin).
 - :mod:`~attitude_lab.flight.scenarios` — hover, attitude-step, yaw-spin, figure-eight, flip:
   the hook used by ``attitude-lab run quadrotor --scenario NAME``.
 

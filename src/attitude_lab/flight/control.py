@@ -14,22 +14,26 @@ Frames (docs/conventions.md): ``q_world_body`` (w, x, y, z); ``omega_body`` body
 ``omega_d`` and ``alpha_d`` are the desired angular velocity/acceleration expressed in the
 DESIRED body frame (as Lee et al.); positions, velocities and forces in the world frame.
 
-Everything here runs once per simulation step on one vehicle, so it works on Python floats;
-the quaternion operations go through a :mod:`attitude_lab.flight.quatops` backend (the
-project's math, or its float twin, which the tests hold equal).
+Everything here runs once per simulation step on one vehicle: the quaternion operations are
+the project's own functions (``attitude_lab.quat_multiply``, ``quat_rotate_inverse``,
+``euler_from_quat``), whose single-rotation fast path costs a few µs; the rest is arithmetic
+on Python floats.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
 
-from attitude_lab.flight.quatops import FLOAT, FloatOps, ProjectOps
+import attitude_lab as al
 
 CONTROLLERS = ("quaternion", "euler")
+_EZ = (0.0, 0.0, 1.0)
+_IDENTITY = (1.0, 0.0, 0.0, 0.0)
 
 _TWO_PI = 2.0 * math.pi
 
@@ -82,6 +86,18 @@ def _jmul(J: tuple[tuple[float, float, float], ...], x: float, y: float, z: floa
             c[0] * x + c[1] * y + c[2] * z)
 
 
+def _euler_zyx(q: Any) -> tuple[float, float, float]:
+    """Intrinsic ZYX angles (yaw ψ, pitch θ, roll φ) of a unit quaternion, as floats.
+
+    ``euler_from_quat(q, "zyx", intrinsic=True)``: ψ, φ in (−π, π], θ in [−π/2, π/2]; at
+    gimbal lock φ := 0 and ψ takes the rest (no warning: the controller is expected to meet
+    it in a flip).
+    """
+    angles, _ = al.euler_from_quat(q, "zyx", intrinsic=True, return_lock=True)
+    psi, theta, phi = angles.tolist()
+    return psi, theta, phi
+
+
 class QuaternionAttitudeController:
     """Geometric attitude PD on unit quaternions with the shortest-path sign.
 
@@ -95,19 +111,21 @@ class QuaternionAttitudeController:
     inertia_body : (3, 3) array
         Inertia about the centre of mass in the body frame, kg·m².
     gains : AttitudeGains
-    ops : quatops backend
     """
 
     name = "quaternion"
 
-    def __init__(self, inertia_body: Any, gains: AttitudeGains | None = None, *,
-                 ops: FloatOps | ProjectOps = FLOAT) -> None:
+    def __init__(self, inertia_body: Any, gains: AttitudeGains | None = None) -> None:
         self.J = _inertia_rows(inertia_body)
         self.gains = gains or AttitudeGains()
         self._kp = self.gains.kp
         self._kd = self.gains.kd
-        self.ops = ops
-        self.error_angle = 0.0  # rad, of the last call
+        self._e = _IDENTITY   # q_d* ⊗ q of the last call
+
+    @property
+    def error_angle(self) -> float:
+        """Angle between the attitude and the set-point of the last call, rad (0 before)."""
+        return float(al.quat_angle_between(_IDENTITY, self._e))
 
     def torque(self, q: Any, omega: Any, q_d: Any, omega_d: Any = (0.0, 0.0, 0.0),
                alpha_d: Any = (0.0, 0.0, 0.0), euler_d: Any = None
@@ -120,19 +138,15 @@ class QuaternionAttitudeController:
         omega : (3,) body angular velocity, rad/s
         omega_d, alpha_d : (3,) desired angular velocity / acceleration in the desired frame
         """
-        ops = self.ops
-        e = ops.multiply(ops.conjugate(q_d), q)  # q_des_body
-        ew, ex, ey, ez = float(e[0]), float(e[1]), float(e[2]), float(e[3])
+        # q_des_body
+        ew, ex, ey, ez = self._e = al.quat_multiply(al.quat_conjugate(q_d), q).tolist()
         if ew < 0.0:
             ew, ex, ey, ez = -ew, -ex, -ey, -ez
-        self.error_angle = 2.0 * math.atan2(math.sqrt(ex * ex + ey * ey + ez * ez), ew)
         wx, wy, wz = float(omega[0]), float(omega[1]), float(omega[2])
         if any(omega_d) or any(alpha_d):
             qe = (ew, ex, ey, ez)
-            od = ops.rotate_inverse(qe, omega_d)
-            ad = ops.rotate_inverse(qe, alpha_d)
-            odx, ody, odz = float(od[0]), float(od[1]), float(od[2])
-            adx, ady, adz = float(ad[0]), float(ad[1]), float(ad[2])
+            odx, ody, odz = al.quat_rotate_inverse(qe, omega_d).tolist()
+            adx, ady, adz = al.quat_rotate_inverse(qe, alpha_d).tolist()
         else:
             odx = ody = odz = adx = ady = adz = 0.0
         kp, kd = self._kp, self._kd
@@ -173,18 +187,22 @@ class EulerAttitudeController:
     name = "euler"
 
     def __init__(self, inertia_body: Any, gains: AttitudeGains | None = None, *,
-                 ops: FloatOps | ProjectOps = FLOAT, wrap: str = "yaw") -> None:
+                 wrap: str = "yaw") -> None:
         if wrap not in ("yaw", "all"):
             raise ValueError(f"wrap must be 'yaw' or 'all', got {wrap!r}")
         self.J = _inertia_rows(inertia_body)
         self.gains = gains or AttitudeGains()
         self._kp = self.gains.kp
         self._kd = self.gains.kd
-        self.ops = ops
         self.wrap = wrap
-        self.error_angle = 0.0
+        self._e = _IDENTITY   # q_d* ⊗ q of the last call
         self.euler = (0.0, 0.0, 0.0)
         self.euler_d = (0.0, 0.0, 0.0)
+
+    @property
+    def error_angle(self) -> float:
+        """Angle between the attitude and the set-point of the last call, rad (0 before)."""
+        return float(al.quat_angle_between(_IDENTITY, self._e))
 
     @staticmethod
     def euler_rates(eta: tuple[float, float, float], w: tuple[float, float, float]
@@ -209,19 +227,15 @@ class EulerAttitudeController:
         360° flip is θ_d going from 0 to 2π). Without it the set-point is converted from
         ``q_d``/``omega_d``/``alpha_d``.
         """
-        ops = self.ops
-        eta = tuple(float(x) for x in ops.euler_zyx(q))
+        eta = _euler_zyx(q)
         if euler_d is not None:
             eta_d = (float(euler_d[0]), float(euler_d[1]), float(euler_d[2]))
             rate_d = (float(euler_d[3]), float(euler_d[4]), float(euler_d[5]))
             acc_d = (float(euler_d[6]), float(euler_d[7]), float(euler_d[8]))
         else:
-            eta_d = tuple(float(x) for x in ops.euler_zyx(q_d))
+            eta_d = _euler_zyx(q_d)
         self.euler, self.euler_d = eta, eta_d
-        e = ops.multiply(ops.conjugate(q_d), q)
-        ew = abs(float(e[0]))
-        self.error_angle = 2.0 * math.atan2(
-            math.sqrt(float(e[1]) ** 2 + float(e[2]) ** 2 + float(e[3]) ** 2), ew)
+        self._e = al.quat_multiply(al.quat_conjugate(q_d), q).tolist()
         w = (float(omega[0]), float(omega[1]), float(omega[2]))
         wd = (float(omega_d[0]), float(omega_d[1]), float(omega_d[2]))
         ad = (float(alpha_d[0]), float(alpha_d[1]), float(alpha_d[2]))
@@ -258,13 +272,13 @@ class EulerAttitudeController:
 
 
 def make_attitude_controller(name: str, inertia_body: Any, gains: AttitudeGains | None = None,
-                             *, ops: FloatOps | ProjectOps = FLOAT, euler_wrap: str = "yaw"
+                             *, euler_wrap: str = "yaw"
                              ) -> QuaternionAttitudeController | EulerAttitudeController:
     """``"quaternion"`` or ``"euler"``."""
     if name == "quaternion":
-        return QuaternionAttitudeController(inertia_body, gains, ops=ops)
+        return QuaternionAttitudeController(inertia_body, gains)
     if name == "euler":
-        return EulerAttitudeController(inertia_body, gains, ops=ops, wrap=euler_wrap)
+        return EulerAttitudeController(inertia_body, gains, wrap=euler_wrap)
     raise ValueError(f"unknown controller {name!r}; expected one of {', '.join(CONTROLLERS)}")
 
 
@@ -354,10 +368,16 @@ def attitude_from_thrust(F_world: Any, yaw: float) -> tuple[float, float, float,
     fx, fy, fz = float(F_world[0]), float(F_world[1]), float(F_world[2])
     n = math.sqrt(fx * fx + fy * fy + fz * fz)
     bx, by, bz = fx / n, fy / n, fz / n
-    # q_tilt = normalize(1 + bz, e_z × b) = normalize(1 + bz, -by, bx, 0)
-    tw, tx, ty = 1.0 + bz, -by, bx
-    tn = math.sqrt(tw * tw + tx * tx + ty * ty)
-    tw, tx, ty = tw / tn, tx / tn, ty / tn
-    c, s = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
-    # (tw, tx, ty, 0) ⊗ (c, 0, 0, s)
-    return (tw * c, tx * c + ty * s, ty * c - tx * s, tw * s)
+    # q_tilt = normalize(1 + e_z · b, e_z × b) = normalize(1 + bz, -by, bx, 0)
+    q_tilt = al.quat_normalize((1.0 + bz, -by, bx, 0.0))
+    w, x, y, z = al.quat_multiply(q_tilt, _heading(float(yaw))).tolist()
+    return w, x, y, z
+
+
+@lru_cache(maxsize=4)
+def _heading(yaw: float) -> np.ndarray:
+    """``q_z(yaw)`` (cached: the heading set-point rarely changes from one step to the next;
+    the array is only read)."""
+    q = al.quat_from_axis_angle(_EZ, yaw)
+    q.setflags(write=False)
+    return q

@@ -28,9 +28,9 @@ policy runs (:mod:`attitude_lab.flight.imu`). Both filters compare that sample w
 estimate of step ``k−1``, so noise-free data give an exact estimate, not an ``O(ω dt)``
 disagreement. ``accel_world`` is likewise the acceleration during step ``k−1``.
 
-Written against :mod:`attitude_lab.flight.quatops`, so the same code runs on the project's
-vectorized quaternion functions (``ops=PROJECT``) or on plain floats (``ops=FLOAT``, the
-default in the flight loop); the tests require both to agree.
+The quaternion operations are the project's own functions (``quat_integrate``,
+``quat_rotate``, ``quat_rotate_inverse``, ``quat_exp``, ``quat_multiply``) on one rotation;
+the estimate ``q`` is the (4,) array they return.
 
 Conventions: docs/conventions.md. ``gyro_body`` rad/s and ``accel_body`` m/s², body frame.
 """
@@ -40,33 +40,27 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from attitude_lab.flight.quatops import FLOAT, FloatOps, ProjectOps
+import attitude_lab as al
 
 ESTIMATORS = ("complementary", "mahony")
-
-
-def _tuple(q: Any) -> tuple[float, ...]:
-    return tuple(float(x) for x in q)
 
 
 class _Base:
     name = "base"
 
     def __init__(self, q0: Any = (1.0, 0.0, 0.0, 0.0), *, gravity: float = 9.81,
-                 gate: float = 0.05, ops: FloatOps | ProjectOps = FLOAT) -> None:
+                 gate: float = 0.05) -> None:
         if not (gravity > 0):
             raise ValueError(f"gravity must be > 0 (m/s²), got {gravity}")
         if not (gate > 0):
             raise ValueError(f"gate must be > 0 (fraction of |g|), got {gate}")
-        self.ops = ops
         self.gravity = float(gravity)
         self.gate = float(gate)
         self.reset(q0)
 
     def reset(self, q0: Any = (1.0, 0.0, 0.0, 0.0)) -> None:
         """Restart from the orientation ``q0`` (w, x, y, z) with zero bias estimate."""
-        q = self.ops.normalize(q0)
-        self.q = q
+        self.q = al.quat_normalize(q0)
         self.bias = (0.0, 0.0, 0.0)
         self.accel_used = False
 
@@ -94,7 +88,8 @@ class _Base:
     @property
     def q_world_body(self) -> tuple[float, float, float, float]:
         """The current estimate as 4 floats (w, x, y, z)."""
-        return _tuple(self.q)  # type: ignore[return-value]
+        w, x, y, z = self.q.tolist()
+        return w, x, y, z
 
 
 class ComplementaryFilter(_Base):
@@ -116,37 +111,33 @@ class ComplementaryFilter(_Base):
         ``|g|``, m/s².
     gate : float
         Use the accelerometer only while its norm is within ``gate·|g|`` of ``|g|``.
-    ops : quatops backend
     """
 
     name = "complementary"
 
     def __init__(self, q0: Any = (1.0, 0.0, 0.0, 0.0), *, tau: float = 1.0,
-                 gravity: float = 9.81, gate: float = 0.05,
-                 ops: FloatOps | ProjectOps = FLOAT) -> None:
+                 gravity: float = 9.81, gate: float = 0.05) -> None:
         if not (tau > 0):
             raise ValueError(f"tau must be > 0 seconds, got {tau}")
         self.tau = float(tau)
-        super().__init__(q0, gravity=gravity, gate=gate, ops=ops)
+        super().__init__(q0, gravity=gravity, gate=gate)
 
     def update(self, gyro_body: Any, accel_body: Any, dt: float,
                accel_world: Any = None) -> Any:
-        """One step; returns the new estimate ``q_world_body`` (backend's quaternion type).
+        """One step; returns the new estimate ``q_world_body``, a (4,) array.
 
         ``accel_world`` (optional, m/s², world frame) is the vehicle's acceleration from a
         velocity source: the expected specific force is then ``a − g`` instead of ``−g``
         (velocity-aided; without it the filter assumes the vehicle is not accelerating).
         """
-        ops = self.ops
-        q = ops.integrate(self.q, gyro_body, dt)
+        q = al.quat_integrate(self.q, gyro_body, dt)
         r, expected = self._reference(accel_world)
         d = self._accel_direction(accel_body, expected)
         self.accel_used = d is not None
         if d is not None:
             # the accelerometer sample belongs to the previous estimate (see module doc);
             # the world-frame correction commutes with the body-frame prediction
-            u = ops.rotate(self.q, d)
-            ux, uy, uz = float(u[0]), float(u[1]), float(u[2])
+            ux, uy, uz = al.quat_rotate(self.q, d).tolist()
             # shortest rotation taking the measured direction u onto the expected r
             cx = uy * r[2] - uz * r[1]
             cy = uz * r[0] - ux * r[2]
@@ -156,7 +147,7 @@ class ComplementaryFilter(_Base):
                 angle = math.atan2(s, ux * r[0] + uy * r[1] + uz * r[2]) \
                     * min(1.0, dt / self.tau)
                 k = angle / s
-                q = ops.multiply(ops.exp((cx * k, cy * k, cz * k)), q)
+                q = al.quat_multiply(al.quat_exp((cx * k, cy * k, cz * k)), q)
         self.q = q
         return q
 
@@ -181,14 +172,14 @@ class MahonyFilter(_Base):
         default 3°). A large initial error otherwise winds the integral up, and the part of
         the bias along "up" — observable only through the vehicle's tilt — then rings for
         tens of seconds (PX4's estimators gate their bias learning similarly).
-    gravity, gate, ops : see :class:`ComplementaryFilter`.
+    gravity, gate : see :class:`ComplementaryFilter`.
     """
 
     name = "mahony"
 
     def __init__(self, q0: Any = (1.0, 0.0, 0.0, 0.0), *, kp: float = 1.0, ki: float = 0.1,
                  bias_gate: float = math.sin(math.radians(3.0)), gravity: float = 9.81,
-                 gate: float = 0.05, ops: FloatOps | ProjectOps = FLOAT) -> None:
+                 gate: float = 0.05) -> None:
         if not (kp >= 0 and ki >= 0):
             raise ValueError(f"kp and ki must be >= 0, got kp={kp}, ki={ki}")
         if not (bias_gate > 0):
@@ -196,15 +187,14 @@ class MahonyFilter(_Base):
         self.kp = float(kp)
         self.ki = float(ki)
         self.bias_gate = float(bias_gate)
-        super().__init__(q0, gravity=gravity, gate=gate, ops=ops)
+        super().__init__(q0, gravity=gravity, gate=gate)
 
     def update(self, gyro_body: Any, accel_body: Any, dt: float,
                accel_world: Any = None) -> Any:
-        """One step; returns the new estimate ``q_world_body`` (backend's quaternion type).
+        """One step; returns the new estimate ``q_world_body``, a (4,) array.
 
         ``accel_world``: see :meth:`ComplementaryFilter.update`.
         """
-        ops = self.ops
         bx, by, bz = self.bias
         wx = float(gyro_body[0]) - bx
         wy = float(gyro_body[1]) - by
@@ -213,8 +203,7 @@ class MahonyFilter(_Base):
         d = self._accel_direction(accel_body, expected)
         self.accel_used = d is not None
         if d is not None:
-            v = ops.rotate_inverse(self.q, r)
-            vx, vy, vz = float(v[0]), float(v[1]), float(v[2])
+            vx, vy, vz = al.quat_rotate_inverse(self.q, r).tolist()
             ex = d[1] * vz - d[2] * vy
             ey = d[2] * vx - d[0] * vz
             ez = d[0] * vy - d[1] * vx
@@ -225,16 +214,15 @@ class MahonyFilter(_Base):
             wx += kp * ex
             wy += kp * ey
             wz += kp * ez
-        self.q = ops.integrate(self.q, (wx, wy, wz), dt)
+        self.q = al.quat_integrate(self.q, (wx, wy, wz), dt)
         return self.q
 
 
 def make_estimator(name: str, q0: Any = (1.0, 0.0, 0.0, 0.0), *, gravity: float = 9.81,
-                   ops: FloatOps | ProjectOps = FLOAT, **params: float
-                   ) -> ComplementaryFilter | MahonyFilter:
+                   **params: float) -> ComplementaryFilter | MahonyFilter:
     """``"complementary"`` or ``"mahony"`` with its parameters (see the classes)."""
     if name == "complementary":
-        return ComplementaryFilter(q0, gravity=gravity, ops=ops, **params)
+        return ComplementaryFilter(q0, gravity=gravity, **params)
     if name == "mahony":
-        return MahonyFilter(q0, gravity=gravity, ops=ops, **params)
+        return MahonyFilter(q0, gravity=gravity, **params)
     raise ValueError(f"unknown estimator {name!r}; expected one of {', '.join(ESTIMATORS)}")

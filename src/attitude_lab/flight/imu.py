@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import attitude_lab as al
 from attitude_lab.errors import ModelError, UsageError
 from attitude_lab.flight.mixer import free_root_body, transforms_root_body
 from attitude_lab.sim.capture import ModelInfo
@@ -142,8 +143,6 @@ def imu_layout(info: ModelInfo, *, gyro: str = "imu_gyro", accel: str = "imu_acc
     if b not in T_root:
         raise ModelError(f"IMU site {site!r} is not on the vehicle body {info.body_names[root]!r}"
                          " or its children")
-    import attitude_lab as al
-
     T_body_imu = T_root[b] @ al.transform_from_quat(info.site_quat[s], info.site_pos[s])
     return ImuLayout(gyro_adr=g, accel_adr=a, site=s, R_body_imu=T_body_imu[:3, :3].copy(),
                      p_body_imu=T_body_imu[:3, 3].copy())
@@ -169,8 +168,9 @@ class Imu:
         self.layout = layout
         self.spec = spec
         self.seed = int(seed)
-        self._R = [float(x) for x in layout.R_body_imu.ravel()]
         self._identity = bool(np.array_equal(layout.R_body_imu, np.eye(3)))
+        self._q_body_imu = al.quat_from_matrix(layout.R_body_imu)   # rotates imu -> body
+        self._rotate = al.quat_rotate
         self._ga = layout.gyro_adr
         self._aa = layout.accel_adr
         self._bg = tuple(float(x) for x in spec.gyro_bias)
@@ -193,13 +193,8 @@ class Imu:
         g = sensordata[self._ga:self._ga + 3].tolist()
         a = sensordata[self._aa:self._aa + 3].tolist()
         if not self._identity:
-            R = self._R
-            g = [R[0] * g[0] + R[1] * g[1] + R[2] * g[2],
-                 R[3] * g[0] + R[4] * g[1] + R[5] * g[2],
-                 R[6] * g[0] + R[7] * g[1] + R[8] * g[2]]
-            a = [R[0] * a[0] + R[1] * a[1] + R[2] * a[2],
-                 R[3] * a[0] + R[4] * a[1] + R[5] * a[2],
-                 R[6] * a[0] + R[7] * a[1] + R[8] * a[2]]
+            g = self._rotate(self._q_body_imu, g).tolist()
+            a = self._rotate(self._q_body_imu, a).tolist()
         while step >= len(self._noise):
             self._draw(len(self._noise))
         n = self._noise[step]

@@ -297,7 +297,10 @@ class Mixer:
         res = self.last
         # fast path: the exact solution is within the limits
         f = [ux[i] * tau_x + uy[i] * tau_y + uz[i] * tau_z + uT[i] * thrust for i in range(n)]
-        if all(lo[i] <= f[i] <= hi[i] for i in range(n)):
+        for i in range(n):
+            if not lo[i] <= f[i] <= hi[i]:
+                break
+        else:
             res.rp_scale = res.yaw_scale = 1.0
             res.thrust = thrust
             res.saturated = False

@@ -64,10 +64,10 @@ from attitude_lab.flight.control import (
 from attitude_lab.flight.estimation import ESTIMATORS, make_estimator
 from attitude_lab.flight.imu import Imu, ImuSpec, bias_vector, imu_layout
 from attitude_lab.flight.mixer import Mixer, rotor_geometry
-from attitude_lab.flight.quatops import get_ops
 from attitude_lab.sim.capture import Chunk, ModelInfo
 
 DEFAULT_SCENARIO = "flip"
+_EZ = (0.0, 0.0, 1.0)
 #: Longest flight a scenario accepts, seconds (~350 bytes of series per 2 ms step: ~100 MB).
 MAX_SCENARIO_DURATION = 600.0
 AIDING = ("none", "velocity")
@@ -413,11 +413,6 @@ class ScenarioRun:
                              f"{aiding!r}")
         self.aiding = aiding == "velocity"
         self._v_prev = [0.0, 0.0, 0.0]
-        backend = _opt(args, "flight_math", "float")
-        try:
-            self.ops = get_ops(backend)
-        except ValueError as e:
-            raise UsageError(str(e)) from None
         euler_wrap = _opt(args, "euler_wrap", "yaw")
         if euler_wrap not in ("yaw", "all"):
             raise UsageError(f"--euler-wrap must be 'yaw' or 'all', got {euler_wrap!r}")
@@ -468,10 +463,9 @@ class ScenarioRun:
         self._euler = controller == "euler"
         self.estimator_name = estimator
         self.attitude = make_attitude_controller(controller, self.geometry.inertia_body,
-                                                 AttitudeGains(), ops=self.ops,
-                                                 euler_wrap=euler_wrap)
+                                                 AttitudeGains(), euler_wrap=euler_wrap)
         self.position = PositionController(m, self.gravity_world, PositionGains())
-        self.estimator = make_estimator(estimator, gravity=self.gravity, ops=self.ops)
+        self.estimator = make_estimator(estimator, gravity=self.gravity)
         self.imu = Imu(self.layout, imu_spec, self.n_steps + 1, seed=self.seed)
         # controls: rotors from the mixer, every other actuator held at 0 (within range)
         cr = np.asarray(info.ctrl_range, dtype=np.float64)
@@ -486,7 +480,6 @@ class ScenarioRun:
             "gyro_noise_rad_s": imu_spec.gyro_noise, "accel_noise_m_s2": imu_spec.accel_noise,
             "gyro_bias_rad_s": list(imu_spec.gyro_bias),
             "accel_bias_m_s2": list(imu_spec.accel_bias), "euler_wrap": euler_wrap,
-            "math_backend": self.ops.name,
         }
         self.policy = FlightPolicy(self)
         self._reset()
@@ -559,10 +552,9 @@ class ScenarioRun:
         rows = self._rows
         row = rows[k] if k < len(rows) else rows[-1]
         qa, va = self.qadr, self.vadr
-        p = qpos[qa:qa + 3].tolist()
-        q = qpos[qa + 3:qa + 7].tolist()
-        v = qvel[va:va + 3].tolist()
-        w = qvel[va + 3:va + 6].tolist()
+        pq = qpos[qa:qa + 7].tolist()
+        vw = qvel[va:va + 6].tolist()
+        p, q, v, w = pq[:3], pq[3:], vw[:3], vw[3:]
         dt = self.dt
 
         # IMU and estimator (the estimate of step 0 is the initial attitude)
@@ -577,8 +569,7 @@ class ScenarioRun:
             else:
                 est.update(gyro, accel, dt)
         self._v_prev = v
-        qe = est.q
-        qew, qex, qey, qez = float(qe[0]), float(qe[1]), float(qe[2]), float(qe[3])
+        qew, qex, qey, qez = est.q.tolist()
         bias = est.bias
         if self.fly_on_estimate:
             qc = (qew, qex, qey, qez)
@@ -589,10 +580,8 @@ class ScenarioRun:
 
         mode = int(row[C_MODE])
         mass = self.geometry.mass
-        w_, x_, y_, z_ = qc
-        b3x = 2.0 * (x_ * z_ + w_ * y_)
-        b3y = 2.0 * (y_ * z_ - w_ * x_)
-        b3z = 1.0 - 2.0 * (x_ * x_ + y_ * y_)
+        # body z axis in the world: the thrust direction
+        b3x, b3y, b3z = al.quat_rotate(qc, _EZ).tolist()
         if mode == MODE_POSITION:
             F = self.position.force(p, v, row[1:4], row[4:7], row[7:10], dt)
             qd = attitude_from_thrust(F, row[C_YAW])
@@ -624,27 +613,12 @@ class ScenarioRun:
         for i, a in enumerate(self._rotor_ids):
             ctrl[a] = f[i]
 
-        # series (rows = step), one row assignment in SERIES_COLUMNS order
-        qw, qx, qy, qz = q
-        n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-        qw, qx, qy, qz = qw / n, qx / n, qy / n, qz / n
-        # q_true* ⊗ q_est
-        dw = qw * qew + qx * qex + qy * qey + qz * qez
-        dx = qw * qex - qx * qew - qy * qez + qz * qey
-        dy = qw * qey + qx * qez - qy * qew - qz * qex
-        dz = qw * qez - qx * qey + qy * qex - qz * qew
-        err = math.degrees(2.0 * math.atan2(math.sqrt(dx * dx + dy * dy + dz * dz), abs(dw)))
-        # tilt: "up" seen in the body, R^T e_z (blind to heading, which gravity cannot see)
-        tx, ty, tz = (2.0 * (qx * qz - qw * qy), 2.0 * (qy * qz + qw * qx),
-                      1.0 - 2.0 * (qx * qx + qy * qy))
-        ex, ey, ez = (2.0 * (qex * qez - qew * qey), 2.0 * (qey * qez + qew * qex),
-                      1.0 - 2.0 * (qex * qex + qey * qey))
-        tilt = math.degrees(math.atan2(
-            math.sqrt((ty * ez - tz * ey) ** 2 + (tz * ex - tx * ez) ** 2
-                      + (tx * ey - ty * ex) ** 2), tx * ex + ty * ey + tz * ez))
+        # series (rows = step), one row assignment in SERIES_COLUMNS order; the estimator's
+        # errors against the truth and the controller's attitude error are filled per chunk
+        # by add() (vectorized, NaN here)
         last = self.mixer.last
-        row_out = (qew, qex, qey, qez, err, tilt, *bias, *gyro, *accel, *qd, *psp,
-                   math.degrees(att.error_angle), last.thrust, *tau,
+        row_out = (qew, qex, qey, qez, math.nan, math.nan, *bias, *gyro, *accel, *qd, *psp,
+                   math.nan, last.thrust, *tau,
                    1.0 if last.saturated else 0.0, float(mode))
         if self.controller_name == "euler":
             row_out += (*(math.degrees(a) for a in att.euler),
@@ -654,7 +628,8 @@ class ScenarioRun:
 
     # ------------------------------------------------------------------ sink protocol
     def add(self, chunk: Chunk, checks: Any = None) -> None:
-        """Keep the vehicle's true pose of every step of ``chunk`` (for the metrics)."""
+        """Keep the vehicle's true pose of every step of ``chunk`` (for the metrics), and
+        fill the estimator's error series of those steps (the policy flew them)."""
         st = np.asarray(chunk.step, dtype=np.int64)
         if st.size == 0:
             return
@@ -668,6 +643,32 @@ class ScenarioRun:
         tr["w"][st] = chunk.qvel[:, va + 3:va + 6]
         tr["time"][st] = chunk.time
         self._max_step = max(self._max_step, top)
+        self._errors(st, chunk.qpos[:, qa + 3:qa + 7])
+
+    def _errors(self, st: np.ndarray, q_true: np.ndarray) -> None:
+        """The error series of steps ``st``, from what the policy wrote and was given (qpos):
+
+        - ``estimate/error_deg``: angle between the estimate and the true attitude;
+        - ``estimate/tilt_error_deg``: angle between the estimated and the true "up" seen in
+          the body, ``Rᵀ e_z`` (blind to heading, which gravity cannot see);
+        - ``control/attitude_error_deg``: angle between the set-point and the attitude the
+          controller flew on (the truth, or the estimate with ``--fly-on-estimate``).
+        """
+        q_est = self.series["estimate/q_world_body"][st]
+        flown = np.isfinite(q_est).all(axis=1)
+        if not flown.any():
+            return
+        st, q_est, q_true = st[flown], q_est[flown], al.quat_normalize(q_true[flown])
+        self.series["estimate/error_deg"][st, 0] = np.degrees(
+            al.quat_angle_between(q_true, q_est))
+        q_sp = self.series["setpoint/q_world_body"][st]
+        self.series["control/attitude_error_deg"][st, 0] = np.degrees(al.quat_angle_between(
+            q_sp, q_est if self.fly_on_estimate else q_true))
+        up_true = al.quat_rotate_inverse(q_true, _EZ)
+        up_est = al.quat_rotate_inverse(q_est, _EZ)
+        self.series["estimate/tilt_error_deg"][st, 0] = np.degrees(np.arctan2(
+            np.linalg.norm(np.cross(up_true, up_est), axis=1),
+            np.sum(up_true * up_est, axis=1)))
 
     def abort(self, reason: str) -> None:
         """The run ended early (divergence, interrupt); ``finish`` still reports what flew."""
@@ -985,6 +986,3 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--euler-wrap", choices=("yaw", "all"), default="yaw",
                    help="Euler controller: wrap only the yaw error (textbook) or all three "
                         "(default: yaw)")
-    g.add_argument("--flight-math", choices=("float", "project"), default="float",
-                   help="per-step quaternion math: plain floats, or the project's vectorized "
-                        "functions (same results, slower) (default: float)")
