@@ -586,3 +586,161 @@ def test_import_loads_only_numpy_math() -> None:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True, timeout=60)
     assert out.stdout.strip() == "[]", out.stdout
+
+
+# ----------------------------------------------------------------------------- issue 11
+def test_tolerance_must_be_a_number_at_least_zero() -> None:
+    """A NaN tolerance used to accept anything (every comparison with NaN is False)."""
+    two = 2.0 * np.eye(3)
+    for fn in (lambda a: al.check_rotation_matrix(two, atol=a),
+               lambda a: al.is_rotation_matrix(two, atol=a),
+               lambda a: al.check_transform(T1, atol=a)):
+        raises(ValueError, "atol must be a number >= 0 (a tolerance), got nan",
+               lambda fn=fn: fn(np.nan))
+        raises(ValueError, "atol must be a number >= 0 (a tolerance), got -1e-06",
+               lambda fn=fn: fn(-1e-6))
+        raises(TypeError, "atol must be a real number >= 0, got str '1e-6'",
+               lambda fn=fn: fn("1e-6"))
+    T = T1.copy()
+    T[:3, :3] *= 2.0
+    raises(ValueError, "atol must be a number >= 0", lambda: al.check_transform(T, atol=np.nan))
+    assert al.is_rotation_matrix(R1, atol=np.float32(1e-6)) and al.is_rotation_matrix(R1, 1)
+    assert np.array_equal(al.check_rotation_matrix(R1, atol=np.inf), R1)
+
+
+def test_rotation_angle_between_validates_both_arguments() -> None:
+    """(−I, I) used to give π and (2I, I) gave 0: neither is a pair of rotations."""
+    eye = np.eye(3)
+    raises(ValueError, "R1 is not a rotation matrix: det = -1.0 (a reflection",
+           lambda: al.rotation_angle_between(-eye, eye))
+    raises(ValueError, "R2 is not a rotation matrix: det = -1.0 (a reflection",
+           lambda: al.rotation_angle_between(eye, -eye))
+    raises(ValueError, "R1 is not a rotation matrix: max |RᵀR − I| = 3 (tolerance 1e-06)",
+           lambda: al.rotation_angle_between(2.0 * eye, eye))
+    batch = np.tile(eye, (4, 1, 1))
+    batch[2] *= 1.01
+    raises(ValueError, "R2 is not a rotation matrix at index 2: max |RᵀR − I| = 0.0201",
+           lambda: al.rotation_angle_between(eye, batch))
+    raises(ValueError, "R1 contains NaN", lambda: al.rotation_angle_between(eye * np.nan, eye))
+    assert al.rotation_angle_between(R1, R1) < 1e-7
+
+
+def _nearest_rotation_quaternion(M: np.ndarray) -> np.ndarray:
+    """The quaternion of the rotation nearest to M (Frobenius): the eigenvector of the
+    largest eigenvalue of Bar-Itzhack's symmetric 4x4 K (J. Guid. Control Dyn. 23(6),
+    2000), an oracle independent of SVD and of Shepperd's method."""
+    (a, b, c), (d, e, f), (g, h, i) = M
+    K = np.array([[a - e - i, d + b, g + c, h - f],
+                  [d + b, e - a - i, h + f, c - g],
+                  [g + c, h + f, i - a - e, d - b],
+                  [h - f, c - g, d - b, a + e + i]]) / 3.0
+    _, vecs = np.linalg.eigh(K)
+    x, y, z, w = vecs[:, -1]
+    q = np.array([w, x, y, z])
+    return q if w >= 0 else -q
+
+
+def test_quat_from_matrix_projects_a_drifted_matrix_onto_so3() -> None:
+    """Accepted within 1e-6 but off SO(3) above rounding: the result is the quaternion of the
+    nearest rotation (it used to be 2e-8 away, SciPy 1.7e-8); exact matrices are unchanged."""
+    rng = np.random.default_rng(11)
+    q = al.quat_canonical(al.quat_normalize(rng.normal(size=(200, 4))))
+    R = al.matrix_from_quat(q)
+    drifted = R + 3e-7 * rng.uniform(-1, 1, size=R.shape)
+    assert al.is_rotation_matrix(drifted).all()                 # accepted by the tolerance
+    want = np.array([_nearest_rotation_quaternion(m) for m in drifted])
+    got = al.quat_from_matrix(drifted)
+    single = np.array([al.quat_from_matrix(m) for m in drifted])
+    assert np.array_equal(got, single)                          # one path, same bits
+    err = np.abs(got - want).max()
+    assert err < 1e-14, err
+    # far from what Shepperd's method gives without the projection (~1e-7)
+    assert np.abs(al.quat_from_matrix(al.orthonormalize(drifted)) - got).max() < 1e-15
+    # rotations within rounding are not touched: the same bits as before the projection
+    assert np.abs(al.quat_from_matrix(R) - q).max() < 1e-15
+
+
+def test_norms_do_not_overflow_or_underflow() -> None:
+    """Squares of 1e200 overflow and of 1e-200 underflow: the functions of any quaternion
+    scale by a power of two first (as hypot does) and give the exact answer."""
+    h = np.sqrt(0.5)
+    np.testing.assert_allclose(al.quat_normalize([1e200, 1e200, 0, 0]), [h, h, 0, 0],
+                               rtol=2e-16)
+    np.testing.assert_array_equal(al.quat_normalize([-1e-200, 0, 0, 0]), [-1, 0, 0, 0])
+    np.testing.assert_allclose(al.quat_normalize([3e-320, 0, 0, 4e-320]), [0.6, 0, 0, 0.8],
+                               atol=1e-3)   # subnormal inputs: their own rounding
+    assert al.quat_norm([1e200, 1e200, 0, 0]) == pytest.approx(np.sqrt(2) * 1e200, rel=1e-15)
+    assert al.quat_norm([1e-200, 0, 1e-200, 0]) == pytest.approx(np.sqrt(2) * 1e-200,
+                                                                 rel=1e-15)
+    inv = al.quat_inverse([1e200, 0, 0, 0])
+    np.testing.assert_array_equal(inv, [1e-200, -0.0, -0.0, -0.0])
+    q = np.array([3e150, -4e150, 1e150, 2e150])
+    np.testing.assert_allclose(al.quat_multiply(q / 1e150, al.quat_inverse(q) * 1e150),
+                               [1, 0, 0, 0], atol=1e-15)
+    np.testing.assert_allclose(al.quat_inverse([1e-200, 0, 0, 0]), [1e200, 0, 0, 0],
+                               rtol=1e-15)
+    big_axis = al.quat_from_axis_angle([0, 0, 1e200], 1.0)
+    np.testing.assert_array_equal(big_axis, al.quat_from_axis_angle([0, 0, 1.0], 1.0))
+    tiny_axis = al.quat_from_axis_angle([1e-200, 1e-200, 0], 0.5)
+    np.testing.assert_allclose(tiny_axis, al.quat_from_axis_angle([1.0, 1.0, 0], 0.5),
+                               atol=1e-16)
+    # |θ| = 1e155: θ² overflows; the rotation by 1e155 rad about z is still a unit quaternion
+    e = al.quat_exp([0, 0, 1e155])
+    half = np.float64(0.5e155)
+    np.testing.assert_allclose(e, [np.cos(half), 0, 0, np.sin(half)], atol=1e-15)
+    assert abs(np.linalg.norm(e) - 1.0) < 1e-15
+    np.testing.assert_allclose(al.quat_exp([1e-200, 0, 0]), [1, 5e-201, 0, 0], rtol=1e-15)
+
+
+def test_quat_inverse_that_overflows_is_an_error() -> None:
+    raises(ValueError, "q is too small to invert: norm = 3e-320, and the inverse's norm "
+           "1/3e-320 is beyond the float64 range",
+           lambda: al.quat_inverse([3e-320, 0.0, 0.0, 0.0]))
+    batch = np.tile(Q1, (4, 1))
+    batch[3] = [0, 0, 5e-324, 0]
+    raises(ValueError, "q is too small to invert at index 3: norm = 4.94e-324",
+           lambda: al.quat_inverse(batch))
+
+
+def test_quat_integrate_names_omega_when_omega_dt_overflows() -> None:
+    """It used to say 'q contains NaN' (from an inner call) although q was fine."""
+    raises(ValueError, "omega * dt overflows: omega = (1e+200, 0, 0) rad/s times dt = 1e+200 s "
+           "is not a finite rotation angle",
+           lambda: al.quat_integrate(Q1, [1e200, 0.0, 0.0], 1e200))
+    omega = np.zeros((5, 3))
+    omega[3, 2] = -1e300
+    raises(ValueError, "omega * dt overflows at index 3",
+           lambda: al.quat_integrate(Q1, omega, 1e10))
+    # a huge but finite angle is a rotation like any other: no NaN
+    q = al.quat_integrate(Q1, [1e200, 0.0, 0.0], 1.0)
+    assert np.isfinite(q).all() and abs(np.linalg.norm(q) - 1.0) < 1e-15
+    raises(ValueError, "t is too large: t = 1e+308 times the angle between p and q overflows",
+           lambda: al.quat_slerp(ID, al.quat_from_axis_angle([0, 0, 1], 3.0), 1e308))
+
+
+def test_quat_identity_shape_errors() -> None:
+    raises(TypeError, "shape must be an int or a tuple of ints, got float 2.5",
+           lambda: al.quat_identity(2.5))
+    raises(TypeError, "shape must be an int or a tuple of ints, got tuple (2, 'a')",
+           lambda: al.quat_identity((2, "a")))
+    raises(TypeError, "shape must be an int or a tuple of ints, got NoneType None",
+           lambda: al.quat_identity(None))
+    raises(ValueError, "shape must not contain negative sizes, got (2, -1)",
+           lambda: al.quat_identity((2, -1)))
+    assert al.quat_identity(np.int64(3)).shape == (3, 4)
+    assert al.quat_identity([2, 1]).shape == (2, 1, 4)
+
+
+def test_gimbal_lock_warning_text_starts_like_scipys() -> None:
+    """Filters written for SciPy's "Gimbal lock detected..." keep working; the category is
+    still GimbalLockWarning (a UserWarning)."""
+    locked = al.quat_from_euler([0.3, np.pi / 2, 0.2], "zyx", intrinsic=True)
+    with pytest.warns(al.GimbalLockWarning) as caught:
+        al.euler_from_quat(locked, "zyx", intrinsic=True)
+    assert str(caught[0].message).startswith("Gimbal lock detected in 1 of 1 rotation(s) for "
+                                             "seq='zyx'")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        warnings.filterwarnings("ignore", message="Gimbal lock detected")  # SciPy's filter
+        al.euler_from_quat(np.tile(locked, (3, 1)), "zyx", intrinsic=True)
+        al.euler_from_matrix(al.matrix_from_quat(locked), "zyx", intrinsic=True)

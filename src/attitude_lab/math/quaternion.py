@@ -694,7 +694,8 @@ def quat_angle_between(p: Any, q: Any) -> np.ndarray:
 
 def _slerp1(a: Any, b: Any, t: Any) -> Any:
     u, v = _unit1(a), _unit1(b)
-    if u is None or v is None or not t - t == 0.0:
+    m = 4.0 * t   # |t · log(...)| <= π |t|: finite if 4 t is (no Inf into NumPy's sin/cos)
+    if u is None or v is None or not m - m == 0.0:
         return None
     r = kn.quat_slerp(S, *u, *v, t)
     return r[:4] if r[4] == 0.0 else None
@@ -750,7 +751,10 @@ def _broadcast_scalar(shape: tuple[int, ...], what: str, s: np.ndarray, name: st
 
 def _integrate1(a: Any, b: Any, h: float, body: bool) -> Any:
     u = _unit1(a)
-    if u is None or not (h - h == 0.0 and finite(b)):   # no NaN into NumPy's sin/cos
+    # no NaN or Inf into NumPy's sin/cos (it would warn): not finite, or omega * dt may
+    # overflow -> the batch path, which reports it
+    m = h * (abs(b[0]) + abs(b[1]) + abs(b[2]))
+    if u is None or not m - m == 0.0:
         return None
     r = kn.quat_integrate(S, *u, *b, h, body=body)
     # r[4] is NaN where omega * dt is not finite (NaN/Inf omega or dt, or overflow)
@@ -809,7 +813,7 @@ def quat_integrate(q: Any, omega: Any, dt: Any, *,
         i = int(np.flatnonzero(bad.ravel())[0])
         w = np.broadcast_to(omega, (*shape, 3)).reshape(-1, 3)[i]
         h = float(np.broadcast_to(dt, shape).ravel()[i])
-        raise ValueError(f"omega * dt overflows{first_index(bad)}: omega = "
-                         f"{np.array2string(w, precision=3)} rad/s times dt = {h:.3g} s is "
-                         f"not a finite rotation angle")
+        w_txt = ", ".join(f"{x:.3g}" for x in w.tolist())
+        raise ValueError(f"omega * dt overflows{first_index(bad)}: omega = ({w_txt}) rad/s "
+                         f"times dt = {h:.3g} s is not a finite rotation angle")
     return out.reshape(*shape, 4)
