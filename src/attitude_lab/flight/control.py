@@ -340,13 +340,13 @@ class PositionController:
         kp, kd, ki = self._kp, self._kd, self._ki
         lim = self.gains.integral_limit
         acc = [0.0, 0.0, 0.0]
-        for i in range(3):
-            e = float(p_d[i]) - float(p[i])
+        integral = self.integral
+        for i, (pi, vi, pdi, vdi, adi) in enumerate(zip(p, v, p_d, v_d, a_d, strict=True)):
+            e = pdi - pi
             if ki[i]:
-                s = self.integral[i] + e * dt
-                self.integral[i] = min(max(s, -lim), lim)
-            acc[i] = (float(a_d[i]) + kp[i] * e + kd[i] * (float(v_d[i]) - float(v[i]))
-                      + ki[i] * self.integral[i])
+                s = integral[i] + e * dt
+                integral[i] = min(max(s, -lim), lim)
+            acc[i] = adi + kp[i] * e + kd[i] * (vdi - vi) + ki[i] * integral[i]
         m, g = self.mass, self.gravity
         fx, fy, fz = m * (acc[0] - g[0]), m * (acc[1] - g[1]), m * (acc[2] - g[2])
         # keep the tilt within max_tilt (never command thrust below the horizontal)

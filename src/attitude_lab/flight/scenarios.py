@@ -580,11 +580,11 @@ class ScenarioRun:
 
         mode = int(row[C_MODE])
         mass = self.geometry.mass
-        # body z axis in the world: the thrust direction
-        b3x, b3y, b3z = al.quat_rotate(qc, _EZ).tolist()
         if mode == MODE_POSITION:
             F = self.position.force(p, v, row[1:4], row[4:7], row[7:10], dt)
             qd = attitude_from_thrust(F, row[C_YAW])
+            # the thrust along the body z axis (in the world: R(q) e_z)
+            b3x, b3y, b3z = al.quat_rotate(qc, _EZ).tolist()
             thrust = max(0.0, F[0] * b3x + F[1] * b3y + F[2] * b3z)
             wd = (0.0, 0.0, row[C_YAW_RATE])
             ad = (0.0, 0.0, row[C_YAW_ACC])
@@ -593,6 +593,7 @@ class ScenarioRun:
             F = self.position.force(p, v, (p[0], p[1], row[3]), (v[0], v[1], 0.0),
                                     (0.0, 0.0, 0.0), dt)
             qd = (row[13], row[14], row[15], row[16])
+            b3z = al.quat_rotate(qc, _EZ).tolist()[2]
             thrust = F[2] / max(b3z, 0.3)
             wd = (row[17], row[18], row[19])
             ad = (row[20], row[21], row[22])

@@ -250,7 +250,7 @@ def quat_canonical(M: Any, w: Any, x: Any, y: Any, z: Any) -> tuple[Any, ...]:
     return M.where(neg, -w, w), M.where(neg, -x, x), M.where(neg, -y, y), M.where(neg, -z, z)
 
 
-def quat_rotate(M: Any, w: Any, ux: Any, uy: Any, uz: Any, vx: Any, vy: Any, vz: Any, *,
+def quat_rotate(M: Any, w: Any, ux: Any, uy: Any, uz: Any, vx: Any, vy: Any, vz: Any,
                 conjugate: bool = False) -> tuple[Any, ...]:
     """``v + 2w (u × v) + 2u × (u × v)`` = q ⊗ [0, v] ⊗ q* for a unit q = (w, u).
 

@@ -356,7 +356,7 @@ def _rotate1(a: Any, v: Any, conjugate: bool) -> Any:
     u = _unit1(a)
     if u is None:
         return None
-    r = kn.quat_rotate(S, *u, *v, conjugate=conjugate)
+    r = kn.quat_rotate(S, *u, *v, conjugate)
     return r if finite(r) else None
 
 
