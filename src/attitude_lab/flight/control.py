@@ -339,14 +339,14 @@ class PositionController:
         """Desired thrust vector ``F_world = m (a_cmd − g)``, N; integrates the error by ``dt``."""
         kp, kd, ki = self._kp, self._kd, self._ki
         lim = self.gains.integral_limit
-        acc = [0.0, 0.0, 0.0]
         integral = self.integral
-        for i, (pi, vi, pdi, vdi, adi) in enumerate(zip(p, v, p_d, v_d, a_d, strict=True)):
-            e = pdi - pi
+        acc = []
+        for i in range(3):
+            e = p_d[i] - p[i]
             if ki[i]:
                 s = integral[i] + e * dt
                 integral[i] = min(max(s, -lim), lim)
-            acc[i] = adi + kp[i] * e + kd[i] * (vdi - vi) + ki[i] * integral[i]
+            acc.append(a_d[i] + kp[i] * e + kd[i] * (v_d[i] - v[i]) + ki[i] * integral[i])
         m, g = self.mass, self.gravity
         fx, fy, fz = m * (acc[0] - g[0]), m * (acc[1] - g[1]), m * (acc[2] - g[2])
         # keep the tilt within max_tilt (never command thrust below the horizontal)

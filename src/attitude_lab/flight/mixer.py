@@ -296,10 +296,9 @@ class Mixer:
         lo, hi = self._lo, self._hi
         res = self.last
         # fast path: the exact solution is within the limits
-        f = [a * tau_x + b * tau_y + c * tau_z + d * thrust
-             for a, b, c, d in zip(ux, uy, uz, uT, strict=True)]
-        for fi, low, high in zip(f, lo, hi, strict=True):
-            if not low <= fi <= high:
+        f = [ux[i] * tau_x + uy[i] * tau_y + uz[i] * tau_z + uT[i] * thrust for i in range(n)]
+        for i in range(n):
+            if not lo[i] <= f[i] <= hi[i]:
                 break
         else:
             res.rp_scale = res.yaw_scale = 1.0

@@ -36,8 +36,9 @@ from typing import Any
 
 import numpy as np
 
-#: Rows per block: 8192 rows x a few dozen float64 temporaries (64 kB each) stay in cache.
-BLOCK = 8192
+#: Rows per block: 4096 rows x a few dozen float64 temporaries (32 kB each) stay in L2 cache
+#: (8192 is already slower for the mid-size batches of the checks, ~25,000 rows).
+BLOCK = 4096
 
 _sin, _cos, _arctan2 = np.sin, np.cos, np.arctan2
 _PI = math.pi
