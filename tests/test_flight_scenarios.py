@@ -61,7 +61,9 @@ def test_series_are_filled_and_consistent_with_the_truth():
         a = run.series[name]
         assert a.shape[1] == k and a.shape[0] >= n
         assert np.isfinite(a[:n]).all() or name == "setpoint/p_world", name
-    # per-step errors (plain floats in the loop) equal the vectorized project math
+    # the error series (filled per chunk from the estimate and the truth) are the angles to
+    # the truth: a tilt computed another way (arccos of the up vectors); MuJoCo's own
+    # comparison is test_flight_control.py::test_flight_error_series_against_mujoco
     q_true = al.quat_normalize(run._truth["q"][:n])
     est = run.series["estimate/q_world_body"][:n]
     np.testing.assert_allclose(run.series["estimate/error_deg"][:n, 0],
