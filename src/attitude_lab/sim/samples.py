@@ -414,20 +414,29 @@ def mju_quat_integrate(q: np.ndarray, omega: np.ndarray, dt: float) -> np.ndarra
 
 # ---- quadrotor flight (the flight layer's controller and estimator) ------------------------
 
-def quadrotor_flight(rng: np.random.Generator, *, scenario: str = "flip",
-                     duration: float | None = None, gyro_bias: float = 0.0,
-                     gyro_noise: float = 0.0, accel_noise: float = 0.0) -> dict[str, Any]:
+def quadrotor_flight(rng: np.random.Generator, *, scenario: str | Any = "flip",
+                     duration: float | None = None,
+                     gyro_bias: float | tuple[float, float, float] = 0.0,
+                     gyro_noise: float = 0.0, accel_noise: float = 0.0,
+                     heading: float | None = None) -> dict[str, Any]:
     """Fly a flight scenario (project controller, mixer, IMU model) and log every step.
 
     Parameters
     ----------
-    scenario : str
+    scenario : str or ScenarioSpec
         A scenario of :mod:`attitude_lab.flight.scenarios` (``"hover"``, ``"attitude-step"``,
-        ``"flip"``, ...).
+        ``"flip"``, ...), or a :class:`~attitude_lab.flight.scenarios.ScenarioSpec` such as
+        :data:`WOBBLE`.
     duration : float, optional
         Seconds; default the scenario's.
-    gyro_bias, gyro_noise, accel_noise : float
-        IMU corruption (rad/s, rad/s, m/s² standard deviations).
+    gyro_bias : float or (3,) floats
+        Gyro bias, rad/s: a magnitude (random direction, from the flight's seed) or the three
+        body-frame components.
+    gyro_noise, accel_noise : float
+        IMU white noise (rad/s, m/s² standard deviations per sample).
+    heading : float, optional
+        Initial yaw (rotation about world z) of the vehicle, radians; default the
+        keyframe's. The scenario's reference is anchored to it.
 
     Returns
     -------
@@ -449,16 +458,24 @@ def quadrotor_flight(rng: np.random.Generator, *, scenario: str = "flip",
     parser = argparse.ArgumentParser()
     add_arguments(parser)
     args = parser.parse_args([])
-    args.gyro_bias = [float(gyro_bias)]
+    args.gyro_bias = [float(b) for b in np.ravel(gyro_bias)]
     args.gyro_noise = float(gyro_noise)
     args.accel_noise = float(accel_noise)
-    spec = get_scenario(scenario)
+    spec = get_scenario(scenario) if isinstance(scenario, str) else scenario
     model, name = models.load_model("quadrotor")
     dur = spec.duration if duration is None else float(duration)
     seed = int(rng.integers(0, 2**31 - 1))
     sim0 = Simulation(model, name=name, keyframe=spec.keyframe)
     run = spec.start(sim0.info, seed=seed, args=args, duration=dur)
     sim = Simulation(model, name=name, keyframe=spec.keyframe, policy=run.policy)
+    if heading is not None:
+        # turn the start pose about world z; the scenario anchors its reference to it
+        d = sim.data
+        q_yaw = np.array([np.cos(heading / 2), 0.0, 0.0, np.sin(heading / 2)])
+        q_start = np.empty(4)
+        mujoco.mju_mulQuat(q_start, q_yaw, d.qpos[3:7].copy())
+        d.qpos[3:7] = q_start
+        mujoco.mj_forward(sim.model, d)
     n = round(dur / sim.info.timestep)
     acc: dict[str, list] = {"time": [], "qpos": [], "qvel": [], "sens": []}
     for chunk in sim.run(n):
@@ -563,7 +580,70 @@ def quadrotor_attitude_flight(torque_fn: Any, *, q0: np.ndarray, omega0: np.ndar
             "dt": float(model.opt.timestep)}
 
 
-def static_accelerometer(q_world_body: np.ndarray) -> np.ndarray:
+def wobble_scenario(tilt_deg: float = 8.0, frequency: float = 3.0, *, start: float = 0.5,
+                    ramp: float = 1.0, duration: float = 8.0) -> Any:
+    """A coning wobble for the quadrotor: a flight scenario in which the IMU is busy.
+
+    After ``start`` seconds of hover the attitude set-point tilts (over ``ramp`` seconds, a
+    minimum-jerk profile) to ``tilt_deg`` about a horizontal axis that turns about the
+    vertical at ``frequency`` revolutions per second, while the altitude is held: body z
+    traces a cone. The body rotates all the time (|ω| ≈ 2π·frequency·sin(tilt)) and the
+    thrust, tilted with the body, gives a horizontal acceleration of ``g·tan(tilt)`` whose
+    direction turns with the cone. The accelerometer therefore reads body z ("level") at
+    every instant, wrong by the whole tilt, and is right about "up" only on average over a
+    cone revolution: an estimator that trusts it alone is off by the tilt, while a
+    complementary filter whose time constant is long against a revolution averages it out.
+
+    Parameters
+    ----------
+    tilt_deg : float
+        Cone half-angle, degrees.
+    frequency : float
+        Revolutions of the tilt axis per second.
+    start, ramp : float
+        Hover time before the wobble and its ramp-up time, seconds.
+    duration : float
+        Default duration of the scenario, seconds.
+
+    Returns
+    -------
+    ScenarioSpec
+        For :func:`quadrotor_flight` (``scenario=``); flown by the project's quaternion
+        controller (with angular velocity and acceleration feed-forward), mixer and IMU
+        model, in the attitude + altitude-hold mode of :mod:`attitude_lab.flight.scenarios`.
+    """
+    from attitude_lab.flight import scenarios as sc
+
+    def plan(ctx: Any) -> Any:
+        n, dt = ctx.n_steps, ctx.dt
+        tab = np.zeros((n, sc.N_COLS))
+        tab[:, sc.C_EUL.start:] = np.nan  # no Euler set-point: the quaternion one is used
+        t = np.arange(n) * dt
+        u = np.clip((t - start) / ramp, 0.0, 1.0)
+        th = np.radians(tilt_deg) * u ** 3 * (10 - 15 * u + 6 * u * u)
+        ph = 2 * np.pi * frequency * t
+        q = np.stack([np.cos(th / 2), np.sin(th / 2) * np.cos(ph), np.sin(th / 2) * np.sin(ph),
+                      np.zeros(n)], axis=1)
+        # ω_d in the desired frame: 2 vec(q* ⊗ q_dot); α_d its derivative (desired frame)
+        qdot = np.gradient(q, dt, axis=0)
+        w, x, y, z = q.T
+        dw, dx, dy, dz = qdot.T
+        omega = 2 * np.stack([w * dx - x * dw - y * dz + z * dy,
+                              w * dy + x * dz - y * dw - z * dx,
+                              w * dz - x * dy + y * dx - z * dw], axis=1)
+        tab[:, sc.C_MODE] = sc.MODE_ATTITUDE
+        tab[:, sc.C_Q] = q
+        tab[:, sc.C_W] = omega
+        tab[:, sc.C_AL] = np.gradient(omega, dt, axis=0)
+        return sc.Plan(tab, {"wobble": (start + ramp, float("inf"))})
+
+    return sc.ScenarioSpec(
+        "wobble", f"coning wobble, {tilt_deg:g} deg tilt turning at {frequency:g} rev/s, "
+        "altitude held", float(duration), plan, lambda run, data: {})
+
+
+def static_accelerometer(q_world_body: np.ndarray, gravity: float | None = None
+                         ) -> np.ndarray:
     """MuJoCo's accelerometer reading of the quadrotor held still at each orientation.
 
     Uses ``mj_inverse`` with ``qacc = 0`` (the vehicle at rest, supported), so the reading is
@@ -573,6 +653,9 @@ def static_accelerometer(q_world_body: np.ndarray) -> np.ndarray:
     ----------
     q_world_body : (N, 4) array
         Orientations (w, x, y, z).
+    gravity : float, optional
+        Magnitude of gravity (m/s², along world -z) for these readings; default the model's
+        (9.81).
 
     Returns
     -------
@@ -580,6 +663,8 @@ def static_accelerometer(q_world_body: np.ndarray) -> np.ndarray:
         Accelerometer readings in the IMU site (body) frame, m/s².
     """
     model, data = load_bundled("quadrotor")
+    if gravity is not None:
+        model.opt.gravity[:] = (0.0, 0.0, -float(gravity))
     k = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "hover")
     mujoco.mj_resetDataKeyframe(model, data, max(k, 0))
     adr = int(model.sensor("imu_accel").adr[0])
