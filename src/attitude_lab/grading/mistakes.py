@@ -76,6 +76,15 @@ MESSAGES: dict[str, str] = {
         "you used a first-order (Euler) step q + dt q_dot and normalized. MuJoCo's update "
         "is the exact exponential q ⊗ exp(ω dt / 2); the first-order step drifts by O(dt²) "
         "each step."),
+    "integration_not_normalized": (
+        "your integrated quaternion is not of unit norm: normalize it after every step. "
+        "Rounding, a first-order step q + dt q_dot (whose norm grows by a factor "
+        "√(1 + (|ω| dt / 2)²) each step) or a start that is a little off unit all make "
+        "the norm drift, and a quaternion that is not unit is no rotation."),
+    "atan_quadrant": (
+        "you used atan(y / x) where atan2(y, x) is needed. atan only returns angles in "
+        "(-π/2, π/2): when x < 0 (here a roll beyond ±90°, the vehicle upside down: a_z < 0) "
+        "the answer is off by 180°, and x = 0 divides by zero. Use np.arctan2(y, x)."),
     "old_velocity": (
         "you used the angular velocity from BEFORE the step. MuJoCo's mj_step updates the "
         "orientation with the NEW velocity: q_{k+1} = q_k ⊗ exp(ω_{k+1} dt / 2)."),
