@@ -19,7 +19,7 @@ def expected_accel(q_world_body, g):
     ----------
     q_world_body : (4,) array
     g : float
-        Gravity magnitude, m/s² (e.g. 9.81).
+        Gravity magnitude, m/s² (9.81 on Earth; the grader also asks about other planets).
 
     Returns
     -------
@@ -49,13 +49,22 @@ def tilt_from_accel(accel_body):
 def complementary_update(q, gyro_body, accel_body, dt, tau):
     """One step of a complementary filter.
 
-    1. Predict with the gyro (exact, as in lab 08): ``q⁻ = q ⊗ exp(ω dt / 2)``.
+    Notation - one exponential only. For a 3-vector ``v`` (a rotation vector, lab 06),
+    ``Exp(v) = [cos(|v|/2), (v/|v|) sin(|v|/2)]`` is the unit quaternion of the rotation by
+    the angle ``|v|`` about ``v`` (``Exp(0) = [1, 0, 0, 0]``). It is lab 06's
+    ``quat_exp(v)``, and it equals the quaternion exponential of the PURE quaternion
+    ``[0, v/2]`` used in lab 08: ``Exp(v) = exp([0, v/2])`` - the ½ is inside ``Exp``. It is
+    not ``np.exp`` (which acts on each number separately).
+
+    1. Predict with the gyro (exact, as in lab 08): ``q⁻ = q ⊗ Exp(ω dt)`` (in lab 08's
+       notation ``q ⊗ exp([0, ω dt / 2])``): a rotation by ``|ω| dt`` in the body frame.
     2. Measured "up" in world coordinates: ``u = R(q⁻) â`` with ``â = a / |a|``; if the
        estimate were right it would be ``e_z = (0, 0, 1)``.
     3. The shortest rotation taking ``u`` to ``e_z`` has axis ``n = (u × e_z) / |u × e_z|``
        and angle ``θ = atan2(|u × e_z|, u · e_z)``, a WORLD-frame rotation. Apply the
-       fraction ``dt / tau`` of it: ``q = exp(n θ dt / tau) ⊗ q⁻`` (exp of a rotation vector
-       as in lab 06), then normalize. If ``u × e_z`` is zero, return ``q⁻``.
+       fraction ``dt / tau`` of it: ``q = Exp(n θ dt / tau) ⊗ q⁻`` (a rotation by the
+       angle ``θ dt / tau`` about ``n``), then normalize. If ``u × e_z`` is zero, return
+       ``q⁻``.
 
     Parameters
     ----------

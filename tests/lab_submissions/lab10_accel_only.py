@@ -1,0 +1,58 @@
+"""Lab 10, wrong: an estimator that ignores the gyro and reads the tilt from each
+accelerometer sample (yaw left at 0); everything else is right. On a hover flight it
+cannot be told from the filter; while the vehicle accelerates it is off by the tilt."""
+
+import numpy as np
+
+E_Z = np.array([0.0, 0.0, 1.0])
+
+
+def _mul(p, q):
+    pw, pv = p[0], np.asarray(p[1:], dtype=float)
+    qw, qv = q[0], np.asarray(q[1:], dtype=float)
+    return np.concatenate([[pw * qw - pv @ qv], pw * qv + qw * pv + np.cross(pv, qv)])
+
+
+def _exp_rotvec(v):
+    v = np.asarray(v, dtype=float)
+    th = np.linalg.norm(v)
+    if th < 1e-12:
+        return np.concatenate([[1.0], 0.5 * v])
+    return np.concatenate([[np.cos(th / 2)], np.sin(th / 2) * v / th])
+
+
+def _matrix(q):
+    w, x, y, z = np.asarray(q, dtype=float) / np.linalg.norm(q)
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
+def expected_accel(q_world_body, g):
+    return _matrix(q_world_body).T @ np.array([0.0, 0.0, float(g)])
+
+
+def tilt_from_accel(accel_body):
+    ax, ay, az = np.asarray(accel_body, dtype=float).ravel()
+    return float(np.arctan2(ay, az)), float(np.arctan2(-ax, np.hypot(ay, az)))
+
+
+def complementary_update(q, gyro_body, accel_body, dt, tau):
+    q_pred = _mul(np.asarray(q, dtype=float), _exp_rotvec(np.asarray(gyro_body) * dt))
+    a = np.asarray(accel_body, dtype=float)
+    u = _matrix(q_pred) @ (a / np.linalg.norm(a))
+    axis = np.cross(u, E_Z)
+    s = np.linalg.norm(axis)
+    if s < 1e-12:
+        return q_pred / np.linalg.norm(q_pred)
+    out = _mul(_exp_rotvec(axis / s * np.arctan2(s, u @ E_Z) * dt / tau), q_pred)
+    return out / np.linalg.norm(out)
+
+
+def estimate_attitude(q0, gyros_body, accels_body, dt, tau):
+    qs = [np.asarray(q0, dtype=float)]
+    for a in accels_body:  # the gyro is never used
+        roll, pitch = tilt_from_accel(a)
+        cr, sr, cp, sp = np.cos(roll / 2), np.sin(roll / 2), np.cos(pitch / 2), np.sin(pitch / 2)
+        qs.append(np.array([cp * cr, cp * sr, sp * cr, -sp * sr]))  # Ry(pitch) Rx(roll)
+    return np.array(qs)
