@@ -27,29 +27,49 @@ TITLE = "Axis-angle, exponential and logarithm, slerp"
 FUNCTIONS = ["quat_from_axis_angle", "axis_angle_from_quat", "quat_exp", "quat_log", "slerp"]
 
 
+MSG_SMALL_ANGLE = (
+    "you returned the identity (angle 0) for a small but non-zero rotation: a cut-off such "
+    "as `if θ < 1e-6: return identity` is wrong by θ/2 below it. Keep the small angle: "
+    "sin(θ/2)/θ → 1/2 (e.g. 1/2 - θ²/48 for tiny θ), and atan2(|v|, w) is accurate near 0.")
+
+
 def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.linalg.norm(v, axis=-1, keepdims=True)
 
 
 def build_checks(rng: np.random.Generator) -> list[Check]:
     checks = []
-    axis = _unit(rng.normal(size=(24, 3)))
-    angle = np.concatenate([rng.uniform(-2 * np.pi, 2 * np.pi, 20), [0.0, np.pi, -np.pi,
-                                                                    2 * np.pi]])
+    # fixed worst cases: 0, ±π, ±2π, angles beyond π (w < 0 by eq. 22: no sign change
+    # allowed), a tiny angle, the coordinate axes and their negatives
+    fixed_axis = _unit(np.array([[1.0, 0, 0], [0, 1.0, 0], [0, 0, 1.0], [0, 0, -1.0],
+                                 [1.0, 1, 1], [-1.0, 2, -0.5], [0, -1.0, 0], [1.0, 0, 0],
+                                 [0.3, -0.4, 0.5], [0, 0, 1.0], [2.0, -1, 1]]))
+    fixed_angle = np.array([0.0, np.pi, -np.pi, 2 * np.pi, -2 * np.pi, 1.5 * np.pi,
+                            -1.5 * np.pi, 1e-9, 1.0, -0.5, 4.0])
+    axis = np.concatenate([_unit(rng.normal(size=(20, 3))), fixed_axis])
+    angle = np.concatenate([rng.uniform(-2 * np.pi, 2 * np.pi, 20), fixed_angle])
     q = samples.mju_axis_angle_to_quat(axis, angle)
     checks.append(Check(
         name="quat_from_axis_angle: vs mju_axisAngle2Quat (eq. 22)",
         func="quat_from_axis_angle", cases=cases(axis, scalars(angle)), expected=rows(q),
         points=2, tol=1e-12,
-        description="Unit axes, angles in [-2π, 2π] incl. 0 and ±π; the sign is fixed by "
-                    "eq. (22).",
+        labels=[f"angle {a:.6g} rad" for a in angle], mistake_tol=1e-10,
+        description="Unit axes, angles in [-2π, 2π] incl. 0, ±π, ±2π and beyond π; the sign "
+                    "is fixed by eq. (22).",
         mistakes=[Mistake("missing_half", rows(samples.mju_axis_angle_to_quat(axis,
                                                                               2 * angle))),
                   Mistake("degrees", rows(samples.mju_axis_angle_to_quat(
-                      axis, np.radians(angle))))]))
+                      axis, np.radians(angle)))),
+                  Mistake("sign_changed", rows(q * np.where(q[:, :1] < 0, -1.0, 1.0)),
+                          message="you changed the sign of the quaternion (made w >= 0). "
+                          "-q is the same rotation, but this function is eq. (22) exactly: "
+                          "[cos(θ/2), ê sin(θ/2)], which has w < 0 for |θ| > π.")]))
 
-    axis2 = rng.normal(size=(10, 3)) * rng.uniform(0.1, 5, size=(10, 1))
-    angle2 = rng.uniform(-np.pi, np.pi, 10)
+    axis2 = np.concatenate([rng.normal(size=(10, 3)) * rng.uniform(0.1, 5, size=(10, 1)),
+                            [[0, 0, 2.0], [1e-3, 0, 0], [3.0, 4.0, 0], [0, -1e-6, 1e-6],
+                             [-20.0, 5.0, 1.0]]])
+    angle2 = np.concatenate([rng.uniform(-np.pi, np.pi, 10), [np.pi / 2, 1.0, -2.0, 0.7,
+                                                              3.0]])
     q2 = samples.mju_axis_angle_to_quat(_unit(axis2), angle2)
     unnorm = np.concatenate([np.cos(angle2 / 2)[:, None], axis2 * np.sin(angle2 / 2)[:, None]],
                             axis=1)
@@ -61,8 +81,18 @@ def build_checks(rng: np.random.Generator) -> list[Check]:
                   Mistake("missing_half", rows(samples.mju_axis_angle_to_quat(
                       _unit(axis2), 2 * angle2)))]))
 
-    qa = np.concatenate([random_quats(rng, 20), half_turns(rng, 3), [[1.0, 0, 0, 0],
-                                                                      [-1.0, 0, 0, 0]]])
+    near = [al.quat_from_axis_angle([0.6, -0.8, 0], 1e-6),  # small angles
+            -al.quat_from_axis_angle([0, 0.6, 0.8], 1e-6),
+            al.quat_from_axis_angle([1.0, 2, 2], np.pi - 2e-6),  # almost 180°, both signs
+            -al.quat_from_axis_angle([-2.0, 1, 2], np.pi - 2e-6),
+            -al.quat_from_axis_angle([0, 0, 1.0], 1.0), -al.quat_from_axis_angle(
+                [1.0, -1, 0], 3.0)]  # w < 0
+    qa = np.concatenate([random_quats(rng, 20), half_turns(rng, 3),
+                         [[1.0, 0, 0, 0], [-1.0, 0, 0, 0],
+                          # |w| a rounding above 1, as q* ⊗ q can give
+                          [1.0 + 2.220446049250313e-16, 0, 0, 0],
+                          [-1.0 - 2.220446049250313e-16, 0, 0, 0],
+                          [0, 1.0, 0, 0], [0, 0, 1.0, 0], [0, 0, 0, -1.0]], near])
     qa[:10] *= -1  # w < 0 for some: q and -q are the same rotation
     ax_e, an_e = al.axis_angle_from_quat(qa)
 
@@ -88,37 +118,80 @@ def build_checks(rng: np.random.Generator) -> list[Check]:
                       "clip, and choose any unit axis when the angle is 0."),
                   Mistake("angle_over_pi", match=lambda out, i: float(
                       np.asarray(out[1]).reshape(())) > np.pi + 1e-9),
-                  Mistake("missing_half", match=lambda out, i: abs(float(np.asarray(
-                      out[1]).reshape(())) - an_e[i] / 2) < 1e-6)]))
+                  Mistake("missing_half", match=lambda out, i: an_e[i] > 1e-3 and abs(float(
+                      np.asarray(out[1]).reshape(())) - an_e[i] / 2) < 1e-6),
+                  Mistake("small_angle_threshold", match=lambda out, i: 0 < an_e[i] < 1e-3
+                          and float(np.asarray(out[1]).reshape(())) == 0.0,
+                          message=MSG_SMALL_ANGLE),
+                  Mistake("axis_not_unit", match=lambda out, i: abs(float(np.linalg.norm(
+                      np.asarray(out[0], dtype=np.float64))) - 1) > 1e-9,
+                          message="your axis is not of unit length (here for a quaternion "
+                          "near the identity?). Dividing v by sin(θ/2) with θ = 2 arccos(w) "
+                          "loses precision as w → 1: arccos is ill-conditioned there. Divide "
+                          "v by |v| instead, and take θ = 2 atan2(|v|, w).")]))
 
-    rv = np.concatenate([random_rotvecs(rng, 20, np.pi), [[0.0, 0.0, 0.0], [1e-9, 0, 0]]])
+    rv = np.concatenate([random_rotvecs(rng, 20, np.pi),
+                         [[0.0, 0.0, 0.0], [1e-9, 0, 0], [0, -1e-12, 0], [0, 0, 1e-7],
+                          [-1e-5, 1e-5, 0], [0, 0, np.pi], [-np.pi, 0, 0],
+                          [1.0, -2.0, 0.5]]])
     qe = al.quat_exp(rv)
     checks.append(Check(
         name="quat_exp: rotation vectors incl. zero", func="quat_exp", cases=cases(rv),
         expected=rows(qe), points=1, tol=1e-12,
-        description="exp of rotation vectors θ ê (|θ| ≤ π) incl. the zero vector.",
+        description="exp of rotation vectors θ ê (|θ| ≤ π) incl. the zero vector and tiny "
+                    "ones (1e-12 to 1e-5 rad).",
+        mistake_tol=1e-10,  # the tiny inputs: every answer is within 1e-6 of [1, 0, 0, 0]
         mistakes=[Mistake("missing_half", rows(al.quat_exp(2 * rv))),
                   Mistake("gimbal_nan", match=lambda out, i: not np.all(np.isfinite(out)),
                           message="you returned NaN for a (near-)zero rotation vector: "
-                          "handle θ → 0 (exp(0) = [1, 0, 0, 0]).")]))
+                          "handle θ → 0 (exp(0) = [1, 0, 0, 0])."),
+                  Mistake("small_angle_threshold", match=lambda out, i: bool(
+                      np.linalg.norm(rv[i]) > 0 and np.all(np.ravel(out)[1:] == 0)),
+                          message=MSG_SMALL_ANGLE)]))
 
-    ql = np.concatenate([random_quats(rng, 20), [[1.0, 0, 0, 0]]])
+    ql = np.concatenate([random_quats(rng, 20),
+                         [[1.0, 0, 0, 0], [-1.0, 0, 0, 0], [0, 0, 1.0, 0],
+                          [1.0 + 2.220446049250313e-16, 0, 0, 0]],
+                         [al.quat_from_axis_angle([1.0, 0, 0], 1e-6),
+                          -al.quat_from_axis_angle([0, 1.0, -1.0], 1e-6),
+                          -al.quat_from_axis_angle([1.0, 1, 0], np.pi - 2e-3),
+                          -al.quat_from_axis_angle([0, 0, 1.0], 0.5),
+                          -al.quat_from_axis_angle([2.0, -1, 3], 2.5)]])
     ql[:8] *= -1
     logs = samples.mju_quat_to_vel(ql)
+    half = np.abs(np.linalg.norm(logs, axis=1) - np.pi) < 1e-9
+
+    def err_log(out, i):
+        o = np.asarray(out, dtype=np.float64).reshape(3)
+        d = float(np.max(np.abs(o - logs[i])))
+        if half[i]:  # a half turn: θ n and -θ n are both shortest (both angle π)
+            d = min(d, float(np.max(np.abs(o + logs[i]))))
+        return d if np.all(np.isfinite(o)) else np.inf
+
     checks.append(Check(
         name="quat_log: shortest rotation vector vs mju_quat2Vel", func="quat_log",
-        cases=cases(ql), expected=rows(logs), points=1, tol=1e-9,
-        description="log of unit quaternions (some with w < 0): the rotation vector with "
-                    "angle ≤ π, as MuJoCo's mju_quat2Vel(q, 1).",
+        cases=cases(ql), expected=rows(logs), points=1, tol=1e-9, error_fn=err_log,
+        mistake_tol=1e-10,  # tiny inputs: every answer is within 1e-6 of zero there
+        description="log of unit quaternions (some with w < 0, incl. ±identity, a half turn, "
+                    "tiny angles): the rotation vector with angle ≤ π, as MuJoCo's "
+                    "mju_quat2Vel(q, 1) (either sign for a half turn).",
         mistakes=[Mistake("missing_half", rows(logs / 2)),
                   Mistake("angle_over_pi", [2 * np.arctan2(np.linalg.norm(x[1:]), x[0])
                                             * x[1:] / max(np.linalg.norm(x[1:]), 1e-300)
-                                            for x in ql])]))
+                                            for x in ql]),
+                  Mistake("gimbal_nan", match=lambda out, i: not np.all(np.isfinite(out)),
+                          message="you returned NaN, for the identity (sin(θ/2) = 0) or "
+                          "because rounding put |w| slightly above 1 in arccos. Use "
+                          "atan2(|v|, w) or clip, and return the zero vector at angle 0."),
+                  Mistake("small_angle_threshold", match=lambda out, i: bool(
+                      np.linalg.norm(logs[i]) > 0 and np.all(np.ravel(out) == 0)),
+                          message=MSG_SMALL_ANGLE)]))
 
     sp = samples.free_body_spin(rng, n_steps=600)
     qs = sp["q_world_body"]
     k0, m = 0, 500
-    js = np.sort(rng.choice(np.arange(1, m), size=30, replace=False))
+    js = np.concatenate([[0, m, m // 2], np.sort(rng.choice(np.arange(1, m), size=30,
+                                                            replace=False))])
     p, q_end = qs[k0], qs[k0 + m]
     ts = js / m
     slerp_cases = [(p, q_end, float(t)) for t in ts]
@@ -138,16 +211,42 @@ def build_checks(rng: np.random.Generator) -> list[Check]:
     pa, qb = random_quats(rng, 16), random_quats(rng, 16)
     qb *= np.where(np.sum(pa * qb, axis=1) > 0, -1.0, 1.0)[:, None]  # all dot < 0
     tt = rng.uniform(0.1, 0.9, 16)
+    lab_l = ["random pair, p · q < 0"] * 16
+    # fixed: the same orientation (p = q, p = -q, 1e-9 rad apart either sign), rotations
+    # ~180° apart with p · q < 0 and with p · q > 0, endpoints t = 0 and t = 1 of a pair
+    # with p · q < 0
+    p0 = al.quat_from_axis_angle([1.0, 2, -1], 0.8)
+    tiny = al.quat_from_axis_angle([0, 1.0, 1], 1e-9)
+    q170 = al.quat_multiply(p0, al.quat_from_axis_angle([0.5, -1, 0.2], np.radians(179.9)))
+    fixed = [(p0, p0, 0.3, "p = q"), (p0, -p0, 0.6, "p = -q (the same rotation)"),
+             (p0, al.quat_multiply(p0, tiny), 0.7, "p and q 1e-9 rad apart"),
+             (p0, -al.quat_multiply(p0, tiny), 0.4, "p and -q 1e-9 rad apart"),
+             (p0, -q170, 0.35, "179.9° apart, p · q < 0"),
+             (p0, q170, 0.8, "179.9° apart, p · q > 0"),
+             (pa[0], qb[0], 0.0, "t = 0, p · q < 0"), (pa[1], qb[1], 1.0, "t = 1, p · q < 0")]
+    pa = np.concatenate([pa, [f[0] for f in fixed]])
+    qb = np.concatenate([qb, [f[1] for f in fixed]])
+    tt = np.concatenate([tt, [f[2] for f in fixed]])
+    lab_l += [f[3] for f in fixed]
     exp_l = [al.quat_slerp(a, b, t) for a, b, t in zip(pa, qb, tt, strict=True)]
-    long = []
+    long: list[np.ndarray | None] = []
     for a, b, t in zip(pa, qb, tt, strict=True):
-        om = np.arccos(np.clip(np.dot(a, b), -1, 1))
+        d = float(np.clip(np.dot(a, b), -1, 1))
+        if d >= 0 or d < -1 + 1e-12:
+            long.append(None)  # no long way to take, or no well-defined one
+            continue
+        om = np.arccos(d)
         long.append((np.sin((1 - t) * om) * a + np.sin(t * om) * b) / np.sin(om))
     checks.append(Check(
         name="slerp: the short way when p · q < 0", func="slerp",
         cases=[(a, b, float(t)) for a, b, t in zip(pa, qb, tt, strict=True)], expected=exp_l,
-        points=2, tol=1e-9, kind="quat",
+        points=2, tol=1e-9, kind="quat", labels=lab_l,
         description="Pairs with a negative dot product: slerp must follow the shorter arc "
-                    "(between p and -q).",
-        mistakes=[Mistake("long_way", long)]))
+                    "(between p and -q); plus the same orientation given twice (p = ±q, "
+                    "or 1e-9 rad apart), rotations 179.9° apart and the endpoints.",
+        mistakes=[Mistake("long_way", long),
+                  Mistake("slerp_nan", match=lambda out, i: not np.all(np.isfinite(out)),
+                          message="you returned NaN (or inf) when p and q are the same "
+                          "orientation (p = ±q or almost): sin(Ω) = 0 there. When Ω is "
+                          "tiny, return p (or normalize((1 - t) p + t q)).")]))
     return checks
