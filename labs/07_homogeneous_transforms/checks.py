@@ -24,11 +24,38 @@ def _T(R: np.ndarray, p: np.ndarray) -> np.ndarray:
     return al.transform_from(R, p)
 
 
+def _fixed_poses() -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """Fixed worst-case poses: no rotation (a row/column or sign mistake in p shows alone),
+    a quarter turn about z without translation (a transposed R shows alone), a half turn
+    about x (R symmetric: only the translation tells), a general pose far from the origin.
+    """
+    Rz90 = al.matrix_from_quat(al.quat_from_axis_angle([0, 0, 1.0], np.pi / 2))
+    Rx180 = al.matrix_from_quat(al.quat_from_axis_angle([1.0, 0, 0], np.pi))
+    Rgen = al.matrix_from_quat(al.quat_from_axis_angle([1.0, -2.0, 0.5], 2.2))
+    R = np.stack([np.eye(3), Rz90, Rx180, Rgen])
+    p = np.array([[1.0, -2.0, 3.0], [0.0, 0.0, 0.0], [0.5, 0.25, -1.0], [40.0, -25.0, 7.5]])
+    return R, p, ["no rotation, p = (1, -2, 3)", "90° about z, p = 0",
+                  "180° about x, p = (0.5, 0.25, -1)", "general pose, |p| = 48 m"]
+
+
 def build_checks(rng: np.random.Generator) -> list[Check]:
     checks = []
     qc = samples.quadrotor_camera(rng, n_samples=30)
     n = len(qc["time"])
     labels = [f"MuJoCo quadrotor at t = {t:.3f} s" for t in qc["time"]]
+    R_fx, p_fx, lab_fx = _fixed_poses()
+    T_fx = _T(R_fx, p_fx)
+    # the fixed poses are appended to every check's MuJoCo instants
+    qc = dict(qc)
+    for k in ("R_world_quadrotor", "R_world_camera"):
+        qc[k] = np.concatenate([qc[k], R_fx])
+    for k in ("p_world_quadrotor", "p_world_camera"):
+        qc[k] = np.concatenate([qc[k], p_fx])
+    pts_fx = np.array([[0.3, -0.2, -2.0], [1.0, 0.0, 0.0], [0.0, 2.0, -1.0], [-1.5, 0.5, 4.0]])
+    qc["points_camera"] = np.concatenate([qc["points_camera"], pts_fx])
+    qc["points_world"] = np.concatenate([qc["points_world"],
+                                         np.einsum("nij,nj->ni", R_fx, pts_fx) + p_fx])
+    labels = labels + lab_fx
     R_wb, p_wb = qc["R_world_quadrotor"], qc["p_world_quadrotor"]
     T_wb = _T(R_wb, p_wb)
     row_T = np.zeros_like(T_wb)
@@ -72,26 +99,55 @@ def build_checks(rng: np.random.Generator) -> list[Check]:
 
     chain = qc["T_parent_child"]  # world->body, body->yaw, yaw->pitch, pitch->camera
     T_w_yaw = _T(qc["R_world_gimbal_yaw"], qc["p_world_gimbal_yaw"])
+    # fixed pairs: a translation then a rotation, and the other way round (they do not
+    # commute), a rotation about z then one about x
+    A = np.stack([_T(np.eye(3), [1.0, 0, 0]), T_fx[1], T_fx[1], T_fx[3]])
+    B = np.stack([T_fx[1], _T(np.eye(3), [1.0, 0, 0]), _T(R_fx[2], np.zeros(3)), T_fx[0]])
+    lab_pairs = ["translate x then turn 90° about z", "turn 90° about z then translate x",
+                 "90° about z then 180° about x", "general pose then a translation"]
     checks.append(Check(
         name="compose: T_world_yaw = T_world_body @ T_body_yaw vs MuJoCo", func="compose",
-        cases=cases(chain[0], chain[1]), expected=rows(T_w_yaw), points=2, tol=1e-9,
-        labels=labels,
+        cases=cases(np.concatenate([chain[0], A]), np.concatenate([chain[1], B])),
+        expected=rows(np.concatenate([T_w_yaw, A @ B])), points=2, tol=1e-9,
+        labels=labels[:n] + lab_pairs,
         description="Pose of the gimbal's yaw body from the quadrotor pose and the yaw "
-                    "body's pose in the quadrotor frame; compared with MuJoCo's xpos/xmat.",
-        mistakes=[Mistake("product_order", rows(chain[1] @ chain[0]))]))
+                    "body's pose in the quadrotor frame; compared with MuJoCo's xpos/xmat "
+                    "(and fixed pairs that do not commute).",
+        mistakes=[Mistake("product_order", rows(np.concatenate([chain[1] @ chain[0],
+                                                                B @ A])))]))
 
     Ts = [np.stack([c[i] for c in chain]) for i in range(n)]
+    # fixed chains: one transform, two that do not commute, five links of a robot arm
+    arm = [_T(al.matrix_from_quat(al.quat_from_axis_angle(ax, a)), p) for ax, a, p in (
+        ([0, 0, 1.0], 0.7, [0, 0, 0.3]), ([0, 1.0, 0], -1.1, [0, 0, 0.5]),
+        ([0, 1.0, 0], 0.9, [0.4, 0, 0]), ([1.0, 0, 0], 2.5, [0.3, 0, 0]),
+        ([0, 0, 1.0], -0.4, [0, 0.1, 0.05]))]
+    fixed_chains = [T_fx[3:4], np.stack([T_fx[0], T_fx[1]]), np.stack(arm)]
+    lab_chains = ["a chain of one transform", "translate, then turn 90° about z",
+                  "five links of a robot arm"]
+    chain_exp = [T_wc[i] for i in range(n)]
+    for c in fixed_chains:
+        acc = np.eye(4)
+        for Ti in c:
+            acc = acc @ Ti
+        chain_exp.append(acc)
+    rev = [chain[3][i] @ chain[2][i] @ chain[1][i] @ chain[0][i] for i in range(n)]
+    for c in fixed_chains:
+        acc = np.eye(4)
+        for Ti in c:
+            acc = Ti @ acc
+        rev.append(acc)
     checks.append(Check(
         name="chain: world -> body -> yaw -> pitch -> camera vs MuJoCo camera", func="chain",
-        cases=cases(Ts), expected=rows(T_wc), points=3, tol=1e-9, labels=labels,
+        cases=cases(Ts + fixed_chains), expected=chain_exp, points=3, tol=1e-9,
+        labels=labels[:n] + lab_chains,
         description="T_world_camera from the chain of parent-child transforms; compared with "
-                    "MuJoCo's camera site pose.",
-        mistakes=[Mistake("product_order",
-                          [chain[3][i] @ chain[2][i] @ chain[1][i] @ chain[0][i]
-                           for i in range(n)])],
+                    "MuJoCo's camera site pose (and fixed chains of 1, 2 and 5 transforms).",
+        mistakes=[Mistake("product_order", rev)],
         ghost=Ghost(body="camera", time=qc["time"], q_world_body=al.quat_from_matrix(
-                        qc["R_world_camera"]), p_world_body=qc["p_world_camera"],
-                    half_size=(0.02, 0.015, 0.03),
+                        qc["R_world_camera"][:n]), p_world_body=qc["p_world_camera"][:n],
+                    half_size=(0.02, 0.015, 0.03),  # the MuJoCo instants only
                     to_quat=lambda outs: quats_from_outputs(
-                        outs, lambda T: quat_of_matrix(np.asarray(T).reshape(4, 4)[:3, :3])))))
+                        outs[:n],
+                        lambda T: quat_of_matrix(np.asarray(T).reshape(4, 4)[:3, :3])))))
     return checks
