@@ -46,10 +46,44 @@ def _per_row_sign_free(expected: np.ndarray):
     return err
 
 
+def _xyzw_code(fn):
+    """What code written for (x, y, z, w) quaternions returns: it reads our (w, x, y, z)
+    input as (x, y, z, w), does the right thing in its convention and answers in it."""
+    def wrong(q, *args):
+        return np.roll(fn(np.roll(np.asarray(q, dtype=np.float64), 1, axis=-1), *args), -1,
+                       axis=-1)
+    return wrong
+
+
+def _not_normalized(references: list[list[np.ndarray]]):
+    """Recognise 'not normalized after the step': the answer's norm is off 1 while the
+    normalized answer is one of ``references[i]`` (the right update or a first-order one)."""
+    def match(out, i):
+        o = np.asarray(out, dtype=np.float64).reshape(-1, 4)
+        n = np.linalg.norm(o, axis=1)
+        if not np.all(np.isfinite(o)) or np.max(np.abs(n - 1)) <= 1e-9:
+            return False
+        u = o / n[:, None]
+        for ref in references[i]:
+            r = np.asarray(ref, dtype=np.float64).reshape(-1, 4)
+            d = np.minimum(np.abs(u - r).max(axis=1), np.abs(u + r).max(axis=1)).max()
+            if d < 1e-6:
+                return True
+        return False
+    return match
+
+
 def build_checks(rng: np.random.Generator) -> list[Check]:
     checks = []
     q = random_quats(rng, 20)
     w = rng.normal(scale=3.0, size=(20, 3))
+    # fixed: the identity, w < 0, a half turn (w = 0), ω = 0, ω along one axis
+    half_x = al.quat_from_axis_angle([1.0, 0, 0], np.pi)
+    q = np.concatenate([q, [[1.0, 0, 0, 0], -al.quat_from_axis_angle([1.0, 2, 3], 1.0),
+                            half_x, al.quat_from_axis_angle([0, 1.0, 0], 0.4),
+                            al.quat_from_axis_angle([0, -1.0, 1], 2.0)]])
+    w = np.concatenate([w, [[1.0, -2.0, 3.0], [0.5, 4.0, -1.0], [0.0, 2.0, 0.0],
+                            [0.0, 0.0, 0.0], [0.0, 0.0, 5.0]]])
     qd = 0.5 * al.quat_multiply(q, _pure(w))
     checks.append(Check(
         name="quat_derivative: q_dot = ½ q ⊗ [0, ω_body]", func="quat_derivative",
@@ -57,8 +91,8 @@ def build_checks(rng: np.random.Generator) -> list[Check]:
         description="Time derivative of q_world_body for a body-frame angular velocity.",
         mistakes=[Mistake("missing_half", rows(2 * qd)),
                   Mistake("world_frame_omega", rows(0.5 * al.quat_multiply(_pure(w), q))),
-                  Mistake("xyzw_order", rows(np.roll(0.5 * al.quat_multiply(
-                      np.roll(q, 1, axis=1), _pure(w)), -1, axis=1)))]))
+                  Mistake("xyzw_order", rows(_xyzw_code(
+                      lambda qq, ww: 0.5 * al.quat_multiply(qq, _pure(ww)))(q, w)))]))
 
     st = samples.free_body_steps(rng, n_steps=2000)
     dt = st["dt"]
@@ -68,21 +102,51 @@ def build_checks(rng: np.random.Generator) -> list[Check]:
     # bigger steps, MuJoCo's mju_quatIntegrate as reference, make the mistakes obvious
     qb, wb = random_quats(rng, 10), rng.normal(scale=4.0, size=(10, 3))
     dtb = rng.uniform(0.01, 0.2, 10)
-    qbn = np.stack([samples.mju_quat_integrate(qb[i], wb[i], dtb[i])[0] for i in range(10)])
+    # fixed worst cases (mju_quatIntegrate is the reference): a start a rounding-drift off
+    # unit norm (the answer must be normalized), ω = 0, one step of more than half a turn,
+    # w < 0, a tiny ω, a big step about one axis
+    q_fx = np.array([al.quat_from_axis_angle([1.0, -1, 2], 0.9) * (1 + 1e-7),
+                     al.quat_from_axis_angle([0, 0, 1.0], -2.0) * (1 - 1e-7),
+                     al.quat_from_axis_angle([0.3, 1, 0], 1.2),
+                     al.quat_from_axis_angle([1.0, 1, 1], 0.5),
+                     -al.quat_from_axis_angle([2.0, 0, -1], 2.5),
+                     al.quat_from_axis_angle([0, 1.0, 0], 0.1),
+                     al.quat_from_axis_angle([1.0, 0, 0], -0.7)])
+    w_fx = np.array([[2.0, -1.0, 0.5], [-3.0, 0.5, 1.0], [0.0, 0.0, 0.0], [8.0, -6.0, 12.0],
+                     [1.0, 2.0, -3.0], [1e-9, -2e-9, 1e-9], [0.0, 0.0, 20.0]])
+    dt_fx = np.array([0.01, 0.02, 0.01, 0.2, 0.05, 0.001, 0.1])
+    lab_fx = ["|q| = 1 + 1e-7 (rounding drift)", "|q| = 1 - 1e-7 (rounding drift)",
+              "ω = 0", "|ω| dt = 3.2 rad (more than half a turn)", "q with w < 0",
+              "tiny ω (1e-9 rad/s)", "20 rad/s about z for 0.1 s"]
+    qb = np.concatenate([qb, q_fx])
+    wb = np.concatenate([wb, w_fx])
+    dtb = np.concatenate([dtb, dt_fx])
+    qbn = np.stack([samples.mju_quat_integrate(qb[i], wb[i], dtb[i])[0]
+                    for i in range(len(qb))])
     Q, W = np.concatenate([qk, qb]), np.concatenate([wk, wb])
     DT = np.concatenate([np.full(len(idx), dt), dtb])
     exp = np.concatenate([qn, qbn])
+    Qn = al.quat_normalize(Q)
+    euler = np.stack([_euler_step(Q[i], W[i], DT[i]) for i in range(len(Q))])
     checks.append(Check(
         name="integrate_step: one MuJoCo step and mju_quatIntegrate", func="integrate_step",
         cases=cases(Q, W, scalars(DT)), expected=rows(exp), points=3, tol=1e-10, kind="quat",
-        labels=[f"MuJoCo free_body step {k}" for k in idx] + ["mju_quatIntegrate"] * 10,
+        labels=[f"MuJoCo free_body step {k}" for k in idx] + ["mju_quatIntegrate"] * 10
+        + [f"mju_quatIntegrate, {x}" for x in lab_fx],
         description="q_next from q, ω_body and dt: 20 steps of MuJoCo's free_body (its "
-                    "next qpos) and 10 larger steps checked with mju_quatIntegrate.",
-        mistakes=[Mistake("world_frame_omega", rows(al.quat_integrate(Q, W, DT,
+                    "next qpos), 10 larger random steps and fixed worst cases (a start a "
+                    "rounding-drift off unit norm, ω = 0, more than half a turn in one "
+                    "step, w < 0, a tiny ω) checked with mju_quatIntegrate.",
+        mistake_tol=1e-9,  # the tiny-ω step: every answer is within 1e-6 of q there
+        mistakes=[Mistake("integration_not_normalized", match=_not_normalized(
+                      [[exp[i], euler[i]] for i in range(len(Q))])),
+                  Mistake("world_frame_omega", rows(al.quat_integrate(Qn, W, DT,
                                                                       frame="world"))),
-                  Mistake("missing_half", rows(al.quat_integrate(Q, 2 * W, DT))),
-                  Mistake("euler_forward", rows(np.stack([_euler_step(Q[i], W[i], DT[i])
-                                                          for i in range(len(Q))])))]))
+                  Mistake("missing_half", rows(al.quat_integrate(Qn, 2 * W, DT))),
+                  Mistake("euler_forward", rows(euler)),
+                  Mistake("xyzw_order", rows(_xyzw_code(
+                      lambda qq, ww, hh: al.quat_integrate(al.quat_normalize(qq), ww, hh))(
+                      Q, W, DT)))]))
 
     tr = samples.free_body_steps(rng, n_steps=2000)
     q0, W, dt = tr["q_world_body"][0], tr["omega_body"], tr["dt"]
@@ -96,6 +160,7 @@ def build_checks(rng: np.random.Generator) -> list[Check]:
             q, w, h, frame="world")),
         "missing_half": _rollout(q0, 2 * W, dt, body_step),
         "euler_forward": _rollout(q0, W, dt, _euler_step),
+        "xyzw_order": np.roll(_rollout(np.roll(q0, 1), W, dt, body_step), -1, axis=1),
     }
     checks.append(Check(
         name="integrate_trajectory: 2000 MuJoCo steps of a tumbling free_body",
@@ -104,7 +169,10 @@ def build_checks(rng: np.random.Generator) -> list[Check]:
         description="Integrate the angular velocities MuJoCo used in each step (qvel after "
                     "the step) from the initial orientation; every one of the 2001 "
                     "orientations is compared with MuJoCo's qpos (up to sign).",
-        mistakes=[Mistake(k, [v]) for k, v in wrong.items()],
+        mistakes=[Mistake("integration_not_normalized", match=_not_normalized(
+                      [[ref, wrong["euler_forward"]]]))]
+        + [Mistake(k, [v]) for k, v in wrong.items()],
+        mistake_tol=1e-6,
         ghost=Ghost(body=tr["body"], time=tr["time"], q_world_body=ref,
                     p_world_body=tr["p_world_body"], half_size=tuple(tr["half_size"]),
                     to_quat=lambda outs: _traj_quats(outs, ref.shape[0]))))

@@ -38,7 +38,8 @@ def integrate_step(q, omega_body, dt):
     Parameters
     ----------
     q : (4,) array
-        q_world_body at the start of the step, unit.
+        q_world_body at the start of the step: unit, up to the drift rounding leaves after
+        many steps (its norm may be off 1 by up to 1e-6).
     omega_body : (3,) array
         Body-frame angular velocity during the step, rad/s.
     dt : float
@@ -47,7 +48,8 @@ def integrate_step(q, omega_body, dt):
     Returns
     -------
     q_next : (4,) array
-        Unit quaternion.
+        Unit quaternion: normalize after the step (as mju_quatIntegrate does), so that
+        rounding never accumulates.
     """
     raise NotImplementedError
 
