@@ -23,6 +23,17 @@ FUNCTIONS = ["attitude_error", "attitude_torque"]
 SETTLE_DEG = 1.0  # closed loop: attitude error after the flight, degrees
 
 
+MSG_SIGN_ON_INPUTS = (
+    "you took the shortest-path sign on the INPUTS (q and q_d each made w >= 0). The sign "
+    "that matters is that of the error quaternion q_e = q_d* ⊗ q: negate q_e when its w < 0. "
+    "Two quaternions with w >= 0 can still be more than 180° apart as quaternions (headings "
+    "of +179.5° and -179.5°, say), and then the error goes the long way round.")
+
+
+def _canon(q: np.ndarray) -> np.ndarray:
+    return np.where(q[..., :1] < 0, -q, q)
+
+
 def _error(q: np.ndarray, qd: np.ndarray, *, flip: bool = True, order: str = "dq") -> np.ndarray:
     if order == "dq":
         e = al.quat_multiply(al.quat_conjugate(qd), q)
@@ -57,10 +68,30 @@ def build_checks(rng: np.random.Generator) -> list[Check | LoopCheck]:
     near = al.quat_multiply(qr[5:8], al.quat_from_axis_angle(rng.normal(size=(3, 3)),
                                                              np.radians(179.0)))
     qdr[5:8] = near
-    Q, QD = np.concatenate([q, qr]), np.concatenate([qd, qdr])
-    W = np.concatenate([w, rng.normal(scale=2.0, size=(10, 3))])
+    # fixed worst cases: q = q_d and q = -q_d (no error at all), errors whose quaternion
+    # has w < 0 (the shortest-path sign decides the answer), a start with w < 0 as in the
+    # closed loop, set-points away from level (the frame of the error shows), 179.5° errors,
+    # and body rates off the principal axes (the gyroscopic term shows)
+    qz90 = al.quat_from_axis_angle([0, 0, 1.0], np.pi / 2)
+    qa = al.quat_from_axis_angle([1.0, -2.0, 0.5], 0.9)
+    fx = [(qa, qa, [0.0, 0.0, 0.0], "q = q_d, at rest"),
+          (qa, -qa, [1.0, -0.5, 2.0], "q = -q_d (the same attitude)"),
+          (-al.quat_from_axis_angle([1.0, 0, 0], 0.5), [1.0, 0, 0, 0], [0.0, 0.0, 0.0],
+           "start with w < 0, 29° from level"),
+          (al.quat_from_axis_angle([0, 0, 1.0], np.radians(179.5)),
+           al.quat_from_axis_angle([0, 0, 1.0], np.radians(-179.5)), [0.0, 0.0, 3.0],
+           "headings +179.5° and -179.5°: 1° apart the short way"),
+          (al.quat_multiply(qz90, al.quat_from_axis_angle([1.0, 0, 0], 0.4)), qz90,
+           [2.0, -1.0, 3.0], "set-point turned 90° about z, 23° roll error"),
+          (al.quat_from_axis_angle([0.2, 1.0, 0], 2.0), -qz90, [4.0, 3.0, -2.0],
+           "set-point -q_d, 130° apart"),
+          (al.quat_from_axis_angle([0, 1.0, 1.0], np.radians(179.5)), [1.0, 0, 0, 0],
+           [-3.0, 0.5, 1.5], "179.5° from level")]
+    Q = np.concatenate([q, qr, [f[0] for f in fx]])
+    QD = np.concatenate([qd, qdr, [f[1] for f in fx]])
+    W = np.concatenate([w, rng.normal(scale=2.0, size=(10, 3)), [f[2] for f in fx]])
     lab_all = labels + ["random pair (q_d · q < 0)"] * 5 + ["random pair, 179° apart"] * 3 \
-        + ["random pair"] * 2
+        + ["random pair"] * 2 + [f[3] for f in fx]
     e = _error(Q, QD)
     checks.append(Check(
         name="attitude_error: flip flight and 179° set-points", func="attitude_error",
@@ -71,6 +102,8 @@ def build_checks(rng: np.random.Generator) -> list[Check | LoopCheck]:
                           message="no shortest-path sign: when the error quaternion has "
                           "w < 0 you must negate it (q and -q are the same attitude); "
                           "otherwise the controller turns up to 360° the long way round."),
+                  Mistake("sign_on_inputs", rows(_error(_canon(Q), _canon(QD), flip=False)),
+                          message=MSG_SIGN_ON_INPUTS),
                   Mistake("sign", rows(_error(Q, QD, order="qd")),
                           message="your error has the opposite sign/frame: use "
                           "q_e = q_d* ⊗ q (the body seen from the desired frame)."),
@@ -103,6 +136,9 @@ def build_checks(rng: np.random.Generator) -> list[Check | LoopCheck]:
                   Mistake("long_way", rows(_torque(Q, W, QD, kp, kd, J, flip=False)),
                           message="no shortest-path sign in the error: negate q_e when "
                           "its w < 0."),
+                  Mistake("sign_on_inputs", rows(_torque(_canon(Q), W, _canon(QD), kp, kd, J,
+                                                         flip=False)),
+                          message=MSG_SIGN_ON_INPUTS),
                   Mistake("frame", rows(_torque(Q, W, QD, kp, kd, J, order="world")),
                           message="your attitude error is in the WORLD frame; the torque is "
                           "body-frame: q_e = q_d* ⊗ q.")]))
