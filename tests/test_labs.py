@@ -50,7 +50,8 @@ BUGGY = {
     "09": {"lab09_buggy.py": {"attitude_error": "long_way",
                               "attitude_torque": "no_gyro"}},
     "10": {"lab10_buggy.py": {"expected_accel": "gravity_sign",
-                              "complementary_update": "body_correction"}},
+                              "complementary_update": "body_correction",
+                              "estimate_attitude": "body_correction"}},
 }
 
 
