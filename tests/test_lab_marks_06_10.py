@@ -58,6 +58,8 @@ BLIND_SPOTS = {
         "lab06_small_angle_cutoff.py": {"axis_angle_from_quat": "small_angle_threshold",
                                         "quat_log": "small_angle_threshold"},
         "lab06_arccos_unclipped.py": {"axis_angle_from_quat": "gimbal_nan"},
+        "lab06_slerp_flip_on_w.py": {"slerp: constant": "flip_on_w",
+                                     "slerp: the short way": "long_way"},
     },
     "08": {
         "lab08_no_normalize.py": {"integrate_step": "integration_not_normalized"},
@@ -66,12 +68,15 @@ BLIND_SPOTS = {
                                             "integration_not_normalized"},
         "lab08_xyzw.py": {"quat_derivative": "xyzw_order", "integrate_step": "xyzw_order",
                           "integrate_trajectory": "xyzw_order"},
+        "lab08_small_step_cutoff.py": {"integrate_step": "small_step_cutoff"},
     },
     "10": {
         "lab10_accel_only.py": {"estimate_attitude": "accel_only"},
         "lab10_gyro_only.py": {"estimate_attitude": "gyro_only"},
         "lab10_asin_angle.py": {"complementary_update": "asin_angle"},
         "lab10_hardcoded_g.py": {"expected_accel": "ignored_g"},
+        "lab10_small_correction_cutoff.py": {"complementary_update":
+                                             "small_correction_skipped"},
     },
 }
 
@@ -148,6 +153,22 @@ def test_lab10_flight_separates_the_estimators():
     assert max(errors["correct"]) <= 0.75 * tol
     assert min(errors["accelerometer only"]) >= 2.5 * tol
     assert min(errors["gyro only"]) >= 2.5 * tol
+
+
+def test_lab10_wrong_time_constants_land_on_one_side():
+    """A filter with a wrong effective time constant (a correction twice too big, tau
+    forgotten, dt·tau, half the correction) is the same filter with another tau: its error
+    must stay clear of the tolerance on every seed, or its mark would be a lottery."""
+    sol = _module(SUBS / "lab10_solution.py")
+    for factor in (0.5, 2.0, 4.0):  # τ' = tau/2, 2 tau (= 1 s: tau forgotten), 4 tau (dt·tau)
+        errs = []
+        for seed in SEEDS:
+            check = next(c for c in _run("10", seed).checks if c.func == "estimate_attitude")
+            q0, gyros, accels, dt, tau = check.cases[0]
+            out = sol.estimate_attitude(q0, gyros, accels, dt, tau * factor)
+            errs.append(check.error_fn(np.asarray(out), 0))
+        print(f"\n  tau x {factor}: {min(errs):.2f}-{max(errs):.2f} deg (tolerance {check.tol})")
+        assert max(errs) < check.tol - 0.3 or min(errs) > check.tol + 0.3, (factor, errs)
 
 
 def test_lab10_wobble_keeps_the_imu_busy():

@@ -187,26 +187,59 @@ def build_checks(rng: np.random.Generator) -> list[Check]:
                       np.linalg.norm(logs[i]) > 0 and np.all(np.ravel(out) == 0)),
                           message=MSG_SMALL_ANGLE)]))
 
-    sp = samples.free_body_spin(rng, n_steps=600)
+    # a spin long enough that MuJoCo's w crosses zero (its phase turns by more than π); the
+    # interpolated interval is centred on a crossing, so q_0 and q_500 have w of opposite
+    # signs while q_0 · q_500 > 0: a flip on the sign of w instead of on p · q shows
+    sp = samples.free_body_spin(rng, n_steps=4000)
     qs = sp["q_world_body"]
-    k0, m = 0, 500
+    m = 500
+    cross = np.flatnonzero(np.sign(qs[1:, 0]) != np.sign(qs[:-1, 0]))
+    cross = cross[(cross >= m // 2) & (cross + m // 2 < len(qs))]
+    k0 = int(cross[0]) - m // 2 if cross.size else 0
     js = np.concatenate([[0, m, m // 2], np.sort(rng.choice(np.arange(1, m), size=30,
                                                             replace=False))])
     p, q_end = qs[k0], qs[k0 + m]
     ts = js / m
+    n_mj = len(js)
     slerp_cases = [(p, q_end, float(t)) for t in ts]
     exp_s = [qs[k0 + j] for j in js]
     nl = [al.quat_normalize((1 - t) * p + t * q_end) for t in ts]
+    labels = [f"t = {t:.3f}: MuJoCo step {k0 + j}" for t, j in zip(ts, js, strict=True)]
+    # what a flip on the sign of w does here: p_w q_w < 0, so it negates q_500 and takes the
+    # long way (p · q_500 > 0 already)
+    om_long = np.arccos(np.clip(-float(np.dot(p, q_end)), -1.0, 1.0))
+    flip_w: list[np.ndarray | None] = [
+        (np.sin((1 - t) * om_long) * p - np.sin(t * om_long) * q_end) / np.sin(om_long)
+        for t in ts]
+    # the same spin given as -q_500 or -q_0 (the other sign of the same orientations): the
+    # answer must not change, whatever the signs of w (a flip on w < 0 instead of on
+    # p · q < 0 is wrong for exactly one of q_500 and -q_500)
+    for i, (sp_, sq_) in [(0, (1, -1)), (1, (1, -1)), (2, (1, -1)), (3, (1, -1)),
+                          (2, (-1, 1)), (4, (-1, 1))]:
+        slerp_cases.append((sp_ * p, sq_ * q_end, float(ts[i])))
+        exp_s.append(exp_s[i])
+        nl.append(nl[i])
+        flip_w.append(None)
+        labels.append(labels[i] + (", given -q_500" if sq_ < 0 else ", given -q_0"))
     checks.append(Check(
         name="slerp: constant-ω spin of free_body vs MuJoCo", func="slerp", cases=slerp_cases,
-        expected=exp_s, points=2, tol=1e-9, kind="quat",
-        labels=[f"t = {t:.3f}: MuJoCo step {j}" for t, j in zip(ts, js, strict=True)],
-        description="The box spins about its major axis at constant ω, so its orientation at "
-                    "step j is slerp(q_0, q_500, j/500); compared with MuJoCo's qpos.",
-        mistakes=[Mistake("nlerp", nl)],
-        ghost=Ghost(body=sp["body"], time=sp["time"][k0 + js], q_world_body=np.array(exp_s),
-                    p_world_body=np.zeros((len(js), 3)),
-                    to_quat=lambda outs: quats_from_outputs(outs, quat_of_quat))))
+        expected=exp_s, points=2, tol=1e-9, kind="quat", labels=labels,
+        description="The box spins about its major axis at constant ω, so its orientation "
+                    "j steps after the first is slerp(q_0, q_500, j/500) (also given as -q_0 "
+                    "or -q_500); compared with MuJoCo's qpos. The 500 steps are centred where "
+                    "MuJoCo's w changes sign.",
+        mistakes=[Mistake("nlerp", nl),
+                  Mistake("flip_on_w", flip_w,
+                          message="you negated q on the sign of w (w < 0, or p_w q_w < 0). "
+                          "What tells the long way is the dot product: when p · q < 0, "
+                          "negate q. Here q_0 and q_500 have w of opposite signs but "
+                          "p · q > 0: the short way needs no flip."),
+                  Mistake("long_way", [None] * n_mj + [
+                      (np.sin((1 - t) * om_long) * a + np.sin(t * om_long) * b)
+                      / np.sin(om_long) for a, b, t in slerp_cases[n_mj:]])],
+        ghost=Ghost(body=sp["body"], time=sp["time"][k0 + js],
+                    q_world_body=np.array(exp_s[:n_mj]), p_world_body=np.zeros((n_mj, 3)),
+                    to_quat=lambda outs: quats_from_outputs(outs[:n_mj], quat_of_quat))))
 
     pa, qb = random_quats(rng, 16), random_quats(rng, 16)
     qb *= np.where(np.sum(pa * qb, axis=1) > 0, -1.0, 1.0)[:, None]  # all dot < 0

@@ -60,8 +60,10 @@ def _not_normalized(references: list[list[np.ndarray]]):
     normalized answer is one of ``references[i]`` (the right update or a first-order one)."""
     def match(out, i):
         o = np.asarray(out, dtype=np.float64).reshape(-1, 4)
+        if not np.all(np.isfinite(o)):
+            return False
         n = np.linalg.norm(o, axis=1)
-        if not np.all(np.isfinite(o)) or np.max(np.abs(n - 1)) <= 1e-9:
+        if np.min(n) == 0 or not np.all(np.isfinite(n)) or np.max(np.abs(n - 1)) <= 1e-9:
             return False
         u = o / n[:, None]
         for ref in references[i]:
@@ -111,13 +113,16 @@ def build_checks(rng: np.random.Generator) -> list[Check]:
                      al.quat_from_axis_angle([1.0, 1, 1], 0.5),
                      -al.quat_from_axis_angle([2.0, 0, -1], 2.5),
                      al.quat_from_axis_angle([0, 1.0, 0], 0.1),
-                     al.quat_from_axis_angle([1.0, 0, 0], -0.7)])
+                     al.quat_from_axis_angle([1.0, 0, 0], -0.7),
+                     al.quat_from_axis_angle([0.5, 0.5, -1.0], 2.9)])
     w_fx = np.array([[2.0, -1.0, 0.5], [-3.0, 0.5, 1.0], [0.0, 0.0, 0.0], [8.0, -6.0, 12.0],
-                     [1.0, 2.0, -3.0], [1e-9, -2e-9, 1e-9], [0.0, 0.0, 20.0]])
-    dt_fx = np.array([0.01, 0.02, 0.01, 0.2, 0.05, 0.001, 0.1])
+                     [1.0, 2.0, -3.0], [1e-4, -2e-4, 1e-4], [0.0, 0.0, 20.0],
+                     [1e-6, 0.0, -1e-6]])
+    dt_fx = np.array([0.01, 0.02, 0.01, 0.2, 0.05, 0.001, 0.1, 0.005])
     lab_fx = ["|q| = 1 + 1e-7 (rounding drift)", "|q| = 1 - 1e-7 (rounding drift)",
               "ω = 0", "|ω| dt = 3.2 rad (more than half a turn)", "q with w < 0",
-              "tiny ω (1e-9 rad/s)", "20 rad/s about z for 0.1 s"]
+              "tiny step (|ω| dt = 2.4e-7 rad)", "20 rad/s about z for 0.1 s",
+              "tinier step (|ω| dt = 7e-9 rad)"]
     qb = np.concatenate([qb, q_fx])
     wb = np.concatenate([wb, w_fx])
     dtb = np.concatenate([dtb, dt_fx])
@@ -146,7 +151,13 @@ def build_checks(rng: np.random.Generator) -> list[Check]:
                   Mistake("euler_forward", rows(euler)),
                   Mistake("xyzw_order", rows(_xyzw_code(
                       lambda qq, ww, hh: al.quat_integrate(al.quat_normalize(qq), ww, hh))(
-                      Q, W, DT)))]))
+                      Q, W, DT))),
+                  Mistake("small_step_cutoff", rows(np.where(
+                      (np.linalg.norm(W, axis=1) * DT < 1e-6)[:, None], Qn, exp)),
+                          message="you returned q unchanged for a small step: a cut-off such "
+                          "as `if |ω| dt < 1e-6: return q` is wrong by |ω| dt / 2 below it. "
+                          "Keep the small rotation: sin(a)/a → 1 (e.g. 1 - a²/6 for tiny "
+                          "a), and only ω = 0 exactly has no axis.")]))
 
     tr = samples.free_body_steps(rng, n_steps=2000)
     q0, W, dt = tr["q_world_body"][0], tr["omega_body"], tr["dt"]

@@ -9,7 +9,10 @@ so it rotates all the time and its accelerometer reads "level" while the body is
 An estimator that reads the tilt from the accelerometer alone is off by the whole tilt; one
 that integrates the gyro alone keeps its wrong start and drifts with the gyro bias; the
 complementary filter of the recipe averages the accelerometer over the cone and stays within
-about 1.3° (the errors of the three are measured in ``tests/test_lab_marks_06_10.py``).
+about 1.2° (the errors of the three are measured in ``tests/test_lab_marks_06_10.py``).
+The tolerance (2.5°) and tau (0.5 s) also keep filters with a wrong time constant away from
+the tolerance: τ' = 0.25 s (a correction twice too big) 1.7°, τ' = 1 s (tau forgotten)
+1.8°, τ' = 2 s (dt·tau) 4.7° - the one-step check catches those anyway.
 
 Every check holds, besides its random draws, fixed worst-case inputs on which the common
 mistakes show (a roll beyond ±90° for atan, upside-down estimates for asin, big gyro steps
@@ -33,14 +36,16 @@ FUNCTIONS = ["expected_accel", "tilt_from_accel", "complementary_update",
              "estimate_attitude"]
 
 G = 9.81
-TILT_TOL_DEG = 2.0  # estimator: worst tilt error after the first SETTLE_S seconds
+TILT_TOL_DEG = 2.5  # estimator: worst tilt error after the first SETTLE_S seconds
 SETTLE_S = 3.0
 DURATION_S = 8.0
-TAU_S = 0.7  # the estimator's time constant in the whole-flight check
+TAU_S = 0.5  # the estimator's time constant in the whole-flight check
 GYRO_BIAS = 0.015  # rad/s, about a horizontal body axis (the tilt drifts at this rate)
 WOBBLE_TILT_DEG = 8.0
 WOBBLE_HZ = 3.0
 START_ERROR_DEG = 15.0
+HEADING = np.radians(150.0)  # of the wobble flight, about world z
+BIAS_AXIS = np.radians(30.0)  # direction of the gyro bias in the body's x-y plane
 E_Z = np.array([0.0, 0.0, 1.0])
 
 MSG_ACCEL_ONLY = (
@@ -88,11 +93,12 @@ def _qexp_pure(v: np.ndarray) -> np.ndarray:
 
 
 def _update(q, gyro, accel, dt, tau, *, world=True, gyro_world=False, predict="exact",
-            correction_scale=1.0, angle="atan2"):
+            correction_scale=1.0, angle="atan2", guard=1e-12):
     """The documented complementary step (grader's reference, built from the library), and
     the common mistakes: ``world=False`` body-frame correction, ``gyro_world`` world-frame
     ω, ``predict`` "half" (Exp(ω dt/2)) / "double" (Exp(2 ω dt)) / "euler" (first order,
-    normalized), ``correction_scale`` 2 (exp of [0, n θ dt/tau]), ``angle`` "asin"."""
+    normalized), ``correction_scale`` 2 (exp of [0, n θ dt/tau]), ``angle`` "asin", a
+    sloppy ``guard`` (no correction below |u × e_z| = guard)."""
     gyro = np.asarray(gyro, dtype=np.float64)
     if predict == "exact":
         q_pred = al.quat_integrate(q, gyro, dt, frame="world" if gyro_world else "body")
@@ -106,7 +112,7 @@ def _update(q, gyro, accel, dt, tau, *, world=True, gyro_world=False, predict="e
     u = al.quat_rotate(q_pred, a / np.linalg.norm(a))
     axis = np.cross(u, E_Z)
     s = np.linalg.norm(axis)
-    if s < 1e-12:
+    if s < guard:
         return al.quat_normalize(q_pred)
     theta = np.arctan2(s, float(np.dot(u, E_Z))) if angle == "atan2" else np.arcsin(min(s, 1))
     corr = al.quat_exp(axis / s * theta * (dt / tau) * correction_scale)
@@ -133,17 +139,23 @@ def wobble_flight(rng: np.random.Generator) -> dict:
     (mask of the graded instants) and ``accel_up`` ((n+1, 3) the accelerometer's direction
     that each estimate could at best follow, NaN for the first row).
     """
-    heading = rng.choice([-1.0, 1.0]) * rng.uniform(2 * np.pi / 3, np.pi)  # far from 0
-    b = rng.uniform(0, 2 * np.pi)
-    bias = GYRO_BIAS * np.array([np.cos(b), np.sin(b), 0.0])
+    # fixed geometry, drawn noise: the heading is far from 0 (frame mistakes cannot hide) and
+    # the bias horizontal (it drifts the tilt at its full rate); with the directions fixed the
+    # error of a given estimator varies between seeds by the noise only (±0.05°), so no
+    # estimator passes on one seed and fails on another unless it is that close to the
+    # tolerance
+    heading = HEADING
+    bias = GYRO_BIAS * np.array([np.cos(BIAS_AXIS), np.sin(BIAS_AXIS), 0.0])
     spec = samples.wobble_scenario(WOBBLE_TILT_DEG, WOBBLE_HZ, duration=DURATION_S)
     fl = samples.quadrotor_flight(rng, scenario=spec, duration=DURATION_S,
                                   gyro_bias=tuple(bias), gyro_noise=0.005, accel_noise=0.05,
                                   heading=heading)
     q_true = fl["q_world_body"]
-    a = rng.uniform(0, 2 * np.pi)
+    # the start error turns about the bias axis, the way the bias turns the estimate: the
+    # two add up the same way on every seed (the error after SETTLE_S does not depend on
+    # how the drawn directions happen to meet)
     fl["q0"] = al.quat_multiply(q_true[0], al.quat_from_axis_angle(
-        [np.cos(a), np.sin(a), 0.0], np.radians(START_ERROR_DEG)))
+        bias, np.radians(START_ERROR_DEG)))
     fl["gyros"], fl["accels"] = fl["gyro_body"][1:], fl["accel_body"][1:]
     fl["tau"] = TAU_S
     fl["late"] = fl["time"] >= SETTLE_S
@@ -275,6 +287,8 @@ def build_checks(rng: np.random.Generator) -> list[Check]:
                "w < 0, correction fraction dt/tau = 1, |a| = 25 m/s²")
     fixed_case(al.quat_from_axis_angle([0, 0, 1.0], -2.5), [0, 0, 0], [1.0, -2.0, 9.5],
                0.02, 0.1, "heading -143°, gyro 0: the correction alone")
+    fixed_case(al.quat_from_axis_angle([1.0, -1.0, 0], 2e-7), [0, 0, 0], [0.0, 0.0, G],
+               0.01, 0.02, "estimate 2e-7 rad off: a tiny correction, still due")
     Q = np.concatenate([qs, fq])
     GY, AC = np.concatenate([gy, fg]), np.concatenate([ac, fa])
     DT, TAU = dts + fdt, taus + ftau
@@ -287,6 +301,7 @@ def build_checks(rng: np.random.Generator) -> list[Check]:
         name="complementary_update: one step on the flight's IMU samples",
         func="complementary_update", cases=cases(Q, GY, AC, scalars(DT), scalars(TAU)),
         expected=variant(), points=3, tol=1e-9, kind="quat", labels=labels + flab,
+        mistake_tol=1e-9,  # the tiny correction: every answer is within 1e-6 of q⁻ there
         description="Gyro prediction q ⊗ Exp(ω dt) (a rotation by |ω| dt), then a "
                     "WORLD-frame tilt correction Exp(n θ dt/tau) ⊗ q⁻ by the fraction dt/tau "
                     "of the angle θ between the measured and the true 'up' (see the "
@@ -302,7 +317,12 @@ def build_checks(rng: np.random.Generator) -> list[Check]:
                   Mistake("correction_double", variant(correction_scale=2.0),
                           message=MSG_CORRECTION_DOUBLE),
                   Mistake("asin_angle", variant(angle="asin"), message=MSG_ASIN),
-                  Mistake("euler_forward", variant(predict="euler"))]))
+                  Mistake("euler_forward", variant(predict="euler")),
+                  Mistake("small_correction_skipped", variant(guard=1e-6),
+                          message="you skipped a small correction: a guard such as "
+                          "`if |u × e_z| < 1e-6: return q⁻` drops corrections that are still "
+                          "due. Only an exactly zero u × e_z has no axis; guard at 1e-12 or "
+                          "so.")]))
 
     # --- the whole estimator on the wobble flight, vs MuJoCo's truth
     q_true = fl["q_world_body"]
