@@ -247,3 +247,46 @@ def test_recognisers_do_not_misfire():
     assert res.outcomes[0].mistake == "long_way"
     res = _grade("09", SUBS / "lab09_canonical_inputs.py", SEEDS[0])
     assert [o.mistake for o in res.outcomes if not o.passed] == ["sign_on_inputs"] * 2
+
+
+# ---- odd answers are wrong answers, never an exception in the grader -----------------------
+
+def _odd_answers(expected):
+    """Answers a buggy submission can give for ``expected`` (as the worker decodes them)."""
+    if isinstance(expected, list):
+        parts = [np.asarray(e, dtype=np.float64) for e in expected]
+        yield [np.zeros_like(p) for p in parts]
+        yield [np.full_like(p, np.nan) for p in parts]
+        yield [np.full_like(p, 1e300) for p in parts]
+        yield parts[:-1]
+        yield np.zeros(7)
+        return
+    e = np.asarray(expected, dtype=np.float64)
+    yield from (np.zeros_like(e), np.full_like(e, np.nan), np.full_like(e, np.inf),
+                np.full_like(e, -1e300), -e, np.zeros(e.size + 1), np.zeros((2, *e.shape)))
+    yield [np.zeros(2), np.zeros(3)]
+    if e.ndim == 2 and e.shape[1] == 4:  # a trajectory with one zero row
+        z = e.copy()
+        z[len(z) // 2] = 0.0
+        yield z
+
+
+@pytest.mark.parametrize("lab", ["06", "07", "08", "09", "10"])
+def test_odd_answers_never_raise_in_the_grader(lab):
+    from attitude_lab.grading.checks import Check, evaluate
+    from attitude_lab.grading.protocol import CallResult
+
+    for check in _run(lab, SEEDS[0]).checks:
+        if not isinstance(check, Check):
+            continue  # the closed loop validates every torque itself
+        for k in range(3):  # the same odd answer to every input
+            answers = [list(_odd_answers(e))[k] for e in check.expected]
+            out = evaluate(check, [CallResult(ok=True, value=a) for a in answers])
+            assert out.status in ("passed", "failed"), (check.name, out.status)
+        for i, e in enumerate(check.expected):  # one odd answer among right ones
+            for odd in _odd_answers(e):
+                answers = [odd if j == i else x for j, x in enumerate(check.expected)]
+                out = evaluate(check, [CallResult(ok=True, value=a) for a in answers])
+                assert out.status in ("passed", "failed"), (check.name, i, out.status)
+            if i >= 3:
+                break

@@ -75,6 +75,20 @@ def _not_normalized(references: list[list[np.ndarray]]):
     return match
 
 
+
+def _guarded(error_fn):
+    """An error function that cannot raise in the grader: whatever the student's answer
+    makes it fail on (zero rows, NaN, odd shapes) is an infinite error, i.e. wrong."""
+    def fn(out, i):
+        try:
+            with np.errstate(all="ignore"):
+                e = float(error_fn(out, i))
+        except (ValueError, TypeError, IndexError, ZeroDivisionError, FloatingPointError,
+                OverflowError):
+            return float("inf")
+        return e if e == e else float("inf")
+    return fn
+
 def build_checks(rng: np.random.Generator) -> list[Check]:
     checks = []
     q = random_quats(rng, 20)
@@ -176,7 +190,7 @@ def build_checks(rng: np.random.Generator) -> list[Check]:
     checks.append(Check(
         name="integrate_trajectory: 2000 MuJoCo steps of a tumbling free_body",
         func="integrate_trajectory", cases=[(q0, W, float(dt))], expected=[ref], points=4,
-        tol=1e-9, error_fn=_per_row_sign_free(ref),
+        tol=1e-9, error_fn=_guarded(_per_row_sign_free(ref)),
         description="Integrate the angular velocities MuJoCo used in each step (qvel after "
                     "the step) from the initial orientation; every one of the 2001 "
                     "orientations is compared with MuJoCo's qpos (up to sign).",
