@@ -248,16 +248,18 @@ def allocate_ids(rng: random.Random | None = None) -> tuple[int, int]:
     raise UsageError("cannot find an unused uid for a submission")  # pragma: no cover
 
 
+def proc_pids() -> list[int]:
+    """Every PID in /proc (empty where there is no /proc)."""
+    try:
+        return [int(e) for e in os.listdir("/proc") if e.isdigit()]
+    except OSError:  # pragma: no cover
+        return []
+
+
 def processes_of(uid: int) -> list[int]:
     """PIDs of live processes (not zombies) whose real uid is ``uid`` (from /proc)."""
     out = []
-    try:
-        entries = os.listdir("/proc")
-    except OSError:  # pragma: no cover
-        return out
-    for e in entries:
-        if not e.isdigit():
-            continue
+    for e in proc_pids():
         try:
             with open(f"/proc/{e}/status", "rb") as f:
                 dead = False
@@ -266,7 +268,7 @@ def processes_of(uid: int) -> list[int]:
                         dead = line.split()[1] in (b"Z", b"X")
                     elif line.startswith(b"Uid:"):
                         if int(line.split()[1]) == uid and not dead:
-                            out.append(int(e))
+                            out.append(e)
                         break
         except (OSError, ValueError, IndexError):
             continue

@@ -38,6 +38,7 @@ from pathlib import Path
 from typing import Any
 
 from attitude_lab.grading.isolation import Cgroup, Isolation, allocate_ids, detect, kill_uid
+from attitude_lab.grading.isolation import proc_pids as _proc_pids
 from attitude_lab.grading.isolation import processes_of as _processes_of
 from attitude_lab.grading.isolation import remove_files_of as _remove_files_of
 from attitude_lab.grading.protocol import (
@@ -130,13 +131,7 @@ def _proc_children_since(start_ticks: int) -> list[int]:
     """PIDs whose parent is this process and which started at or after ``start_ticks``."""
     me = os.getpid()
     out = []
-    try:
-        entries = os.listdir("/proc")
-    except OSError:  # pragma: no cover
-        return out
-    for e in entries:
-        if not e.isdigit():
-            continue
+    for e in _proc_pids():
         try:
             with open(f"/proc/{e}/stat", "rb") as f:
                 stat = f.read().decode(errors="replace")
@@ -148,7 +143,7 @@ def _proc_children_since(start_ticks: int) -> list[int]:
         except (IndexError, ValueError):
             continue
         if ppid == me and started >= start_ticks:
-            out.append(int(e))
+            out.append(e)
     return out
 
 
