@@ -27,6 +27,8 @@ TITLE = "Axis-angle, exponential and logarithm, slerp"
 FUNCTIONS = ["quat_from_axis_angle", "axis_angle_from_quat", "quat_exp", "quat_log", "slerp"]
 
 
+SPIN_ANGLE = 2.0  # rad between the ends of the interpolated spin (past 90°)
+
 MSG_SMALL_ANGLE = (
     "you returned the identity (angle 0) for a small but non-zero rotation: a cut-off such "
     "as `if θ < 1e-6: return identity` is wrong by θ/2 below it. Keep the small angle: "
@@ -201,12 +203,13 @@ def build_checks(rng: np.random.Generator) -> list[Check]:
                       np.linalg.norm(logs[i]) > 0 and np.all(np.ravel(out) == 0)),
                           message=MSG_SMALL_ANGLE)]))
 
-    # a spin long enough that MuJoCo's w crosses zero (its phase turns by more than π); the
-    # interpolated interval is centred on a crossing, so q_0 and q_500 have w of opposite
-    # signs while q_0 · q_500 > 0: a flip on the sign of w instead of on p · q shows
-    sp = samples.free_body_spin(rng, n_steps=4000)
+    # A constant-ω spin of MuJoCo's free_body. The interpolated interval is fixed in angle
+    # (SPIN_ANGLE between its ends, past 90°, whatever ω was drawn) and centred where MuJoCo's
+    # w changes sign, so q_0 and q_m have w of opposite signs while q_0 · q_m > 0: a flip on
+    # the sign of w instead of on p · q shows. A spin of 5000 steps always has such a centre.
+    sp = samples.free_body_spin(rng, n_steps=5000)
     qs = sp["q_world_body"]
-    m = 500
+    m = round(SPIN_ANGLE / (abs(float(sp["omega_body"][2])) * sp["dt"]))
     cross = np.flatnonzero(np.sign(qs[1:, 0]) != np.sign(qs[:-1, 0]))
     cross = cross[(cross >= m // 2) & (cross + m // 2 < len(qs))]
     k0 = int(cross[0]) - m // 2 if cross.size else 0
@@ -219,38 +222,68 @@ def build_checks(rng: np.random.Generator) -> list[Check]:
     exp_s = [qs[k0 + j] for j in js]
     nl = [al.quat_normalize((1 - t) * p + t * q_end) for t in ts]
     labels = [f"t = {t:.3f}: MuJoCo step {k0 + j}" for t, j in zip(ts, js, strict=True)]
-    # what a flip on the sign of w does here: p_w q_w < 0, so it negates q_500 and takes the
-    # long way (p · q_500 > 0 already)
+    # what a flip on the sign of w does here: p_w q_w < 0, so it negates q_m and takes the
+    # long way (p · q_m > 0 already)
     om_long = np.arccos(np.clip(-float(np.dot(p, q_end)), -1.0, 1.0))
     flip_w: list[np.ndarray | None] = [
         (np.sin((1 - t) * om_long) * p - np.sin(t * om_long) * q_end) / np.sin(om_long)
         for t in ts]
-    # the same spin given as -q_500 or -q_0 (the other sign of the same orientations): the
-    # answer must not change, whatever the signs of w (a flip on w < 0 instead of on
-    # p · q < 0 is wrong for exactly one of q_500 and -q_500)
+    long: list[np.ndarray | None] = [None] * n_mj
+
+    def extra(pp, qq, t, expected, label, nlerp, long_way=None, w_rule=None):
+        slerp_cases.append((pp, qq, float(t)))
+        exp_s.append(expected)
+        nl.append(nlerp)
+        flip_w.append(w_rule)
+        long.append(long_way)
+        labels.append(label)
+
+    def slerp_w_rule(a, b, t):
+        """What slerp gives when q is negated on p_w q_w < 0 instead of on p · q < 0."""
+        b = -b if a[0] * b[0] < 0 else b
+        om = np.arccos(np.clip(float(np.dot(a, b)), -1.0, 1.0))
+        return (np.sin((1 - t) * om) * a + np.sin(t * om) * b) / np.sin(om)
+
+    # the same spin given as -q_m or -q_0 (the other sign of the same orientations): the
+    # answer must not change
     for i, (sp_, sq_) in [(0, (1, -1)), (1, (1, -1)), (2, (1, -1)), (3, (1, -1)),
                           (2, (-1, 1)), (4, (-1, 1))]:
-        slerp_cases.append((sp_ * p, sq_ * q_end, float(ts[i])))
-        exp_s.append(exp_s[i])
-        nl.append(nl[i])
-        flip_w.append(None)
-        labels.append(labels[i] + (", given -q_500" if sq_ < 0 else ", given -q_0"))
+        a_, b_, t_ = sp_ * p, sq_ * q_end, ts[i]
+        extra(a_, b_, t_, exp_s[i], labels[i] + (", given -q_m" if sq_ < 0 else
+                                                 ", given -q_0"), nl[i],
+              (np.sin((1 - t_) * om_long) * a_ + np.sin(t_ * om_long) * b_) / np.sin(om_long))
+    # the same spin seen from world frames turned so that its mid-point is the identity and
+    # half turns about x, y and z (slerp(r p, r q, t) = r slerp(p, q, t)): answers near
+    # those, whose largest component is w, x, y and z in turn, away from the mid-point so
+    # that the other components are not zero
+    q_mid = qs[k0 + m // 2]
+    for k, name in enumerate(("the identity", "a half turn about x", "a half turn about y",
+                              "a half turn about z")):
+        c = np.zeros(4)
+        c[k] = 1.0
+        r = al.quat_multiply(c, al.quat_conjugate(q_mid))
+        for j in (round(0.3 * m), round(0.7 * m)):
+            t_ = j / m
+            rp, rq = al.quat_multiply(r, p), al.quat_multiply(r, q_end)
+            extra(rp, rq, t_, al.quat_multiply(r, qs[k0 + j]),
+                  f"t = {t_:.3f}: the spin seen from a world frame where its mid-point is "
+                  f"{name}", al.quat_multiply(r, al.quat_normalize((1 - t_) * p + t_ * q_end)),
+                  w_rule=slerp_w_rule(rp, rq, t_))
     checks.append(Check(
         name="slerp: constant-ω spin of free_body vs MuJoCo", func="slerp", cases=slerp_cases,
         expected=exp_s, points=2, tol=1e-9, kind="quat", labels=labels,
-        description="The box spins about its major axis at constant ω, so its orientation "
-                    "j steps after the first is slerp(q_0, q_500, j/500) (also given as -q_0 "
-                    "or -q_500); compared with MuJoCo's qpos. The 500 steps are centred where "
-                    "MuJoCo's w changes sign.",
+        description=f"The box spins about its major axis at constant ω, so its orientation "
+                    f"j steps after the first is slerp(q_0, q_m, j/m), m = {m} steps "
+                    f"({SPIN_ANGLE:g} rad apart); compared with MuJoCo's qpos. The interval "
+                    f"is centred where MuJoCo's w changes sign; the spin is also given as "
+                    f"-q_0 or -q_m and seen from turned world frames.",
         mistakes=[Mistake("nlerp", nl),
                   Mistake("flip_on_w", flip_w,
                           message="you negated q on the sign of w (w < 0, or p_w q_w < 0). "
                           "What tells the long way is the dot product: when p · q < 0, "
-                          "negate q. Here q_0 and q_500 have w of opposite signs but "
+                          "negate q. Here q_0 and q_m have w of opposite signs but "
                           "p · q > 0: the short way needs no flip."),
-                  Mistake("long_way", [None] * n_mj + [
-                      (np.sin((1 - t) * om_long) * a + np.sin(t * om_long) * b)
-                      / np.sin(om_long) for a, b, t in slerp_cases[n_mj:]])],
+                  Mistake("long_way", long)],
         ghost=Ghost(body=sp["body"], time=sp["time"][k0 + js],
                     q_world_body=np.array(exp_s[:n_mj]), p_world_body=np.zeros((n_mj, 3)),
                     to_quat=lambda outs: quats_from_outputs(outs[:n_mj], quat_of_quat))))
@@ -271,6 +304,11 @@ def build_checks(rng: np.random.Generator) -> list[Check]:
              (p0, -q170, 0.35, "179.9° apart, p · q < 0"),
              (p0, q170, 0.8, "179.9° apart, p · q > 0"),
              (pa[0], qb[0], 0.0, "t = 0, p · q < 0"), (pa[1], qb[1], 1.0, "t = 1, p · q < 0")]
+    for k, ax in enumerate("xyz"):  # answers whose largest component is x, then y, then z
+        e = np.zeros(4)
+        e[1 + k] = 1.0
+        turn = al.quat_from_axis_angle(np.roll([0.6, 0.8, 0.0], k), 0.5)
+        fixed.append((e, -al.quat_multiply(e, turn), 0.5, f"near a half turn about {ax}"))
     pa = np.concatenate([pa, [f[0] for f in fixed]])
     qb = np.concatenate([qb, [f[1] for f in fixed]])
     tt = np.concatenate([tt, [f[2] for f in fixed]])

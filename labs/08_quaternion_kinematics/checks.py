@@ -36,14 +36,27 @@ def _rollout(q0: np.ndarray, w: np.ndarray, dt: float, step) -> np.ndarray:
     return out
 
 
-def _per_row_sign_free(expected: np.ndarray):
+def _per_row_sign_free(expected: list[np.ndarray]):
+    """Error of case i: the worst row, each row compared with ``expected[i]`` up to sign."""
     def err(out, i):
         o = np.asarray(out, dtype=np.float64)
+        e = expected[i]
         if not np.all(np.isfinite(o)):
             return np.inf
-        d = np.minimum(np.abs(o - expected).max(axis=-1), np.abs(o + expected).max(axis=-1))
+        d = np.minimum(np.abs(o - e).max(axis=-1), np.abs(o + e).max(axis=-1))
         return float(d.max())
     return err
+
+
+def _turns(dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """A fixed run that passes through orientations where each of w, x, y, z in turn is
+    the largest component (a matrix-to-quaternion conversion takes every branch): half turns
+    about body x, then z, then x, then a tumble; (q0, omegas) at timestep dt."""
+    n = 400
+    rate = np.pi / (n * dt)
+    segs = [np.tile([rate, 0, 0], (n, 1)), np.tile([0, 0, rate], (n, 1)),
+            np.tile([rate, 0, 0], (n, 1)), np.tile([1.0, -2.0, 0.5], (n, 1))]
+    return np.array([1.0, 0, 0, 0]), np.concatenate(segs)
 
 
 def _xyzw_code(fn):
@@ -128,15 +141,18 @@ def build_checks(rng: np.random.Generator) -> list[Check]:
                      -al.quat_from_axis_angle([2.0, 0, -1], 2.5),
                      al.quat_from_axis_angle([0, 1.0, 0], 0.1),
                      al.quat_from_axis_angle([1.0, 0, 0], -0.7),
-                     al.quat_from_axis_angle([0.5, 0.5, -1.0], 2.9)])
+                     al.quat_from_axis_angle([0.5, 0.5, -1.0], 2.9),
+                     [0.0, 1.0, 0, 0], [0.0, 0, 1.0, 0], [0.0, 0, 0, 1.0]])
     w_fx = np.array([[2.0, -1.0, 0.5], [-3.0, 0.5, 1.0], [0.0, 0.0, 0.0], [8.0, -6.0, 12.0],
                      [1.0, 2.0, -3.0], [1e-4, -2e-4, 1e-4], [0.0, 0.0, 20.0],
-                     [1e-6, 0.0, -1e-6]])
-    dt_fx = np.array([0.01, 0.02, 0.01, 0.2, 0.05, 0.001, 0.1, 0.005])
+                     [1e-6, 0.0, -1e-6], [0.3, -0.2, 0.1], [-0.4, 0.1, 0.2],
+                     [0.2, 0.5, -0.3]])
+    dt_fx = np.array([0.01, 0.02, 0.01, 0.2, 0.05, 0.001, 0.1, 0.005, 0.01, 0.01, 0.01])
     lab_fx = ["|q| = 1 + 1e-7 (rounding drift)", "|q| = 1 - 1e-7 (rounding drift)",
               "ω = 0", "|ω| dt = 3.2 rad (more than half a turn)", "q with w < 0",
               "tiny step (|ω| dt = 2.4e-7 rad)", "20 rad/s about z for 0.1 s",
-              "tinier step (|ω| dt = 7e-9 rad)"]
+              "tinier step (|ω| dt = 7e-9 rad)", "from a half turn about x",
+              "from a half turn about y", "from a half turn about z"]
     qb = np.concatenate([qb, q_fx])
     wb = np.concatenate([wb, w_fx])
     dtb = np.concatenate([dtb, dt_fx])
@@ -176,27 +192,39 @@ def build_checks(rng: np.random.Generator) -> list[Check]:
     tr = samples.free_body_steps(rng, n_steps=2000)
     q0, W, dt = tr["q_world_body"][0], tr["omega_body"], tr["dt"]
     ref = tr["q_world_body"]
+    # and a fixed run through half turns, checked with mju_quatIntegrate step by step
+    q0_t, W_t = _turns(0.002)
+    ref_t = np.empty((len(W_t) + 1, 4))
+    ref_t[0] = q0_t
+    for k in range(len(W_t)):
+        ref_t[k + 1] = samples.mju_quat_integrate(ref_t[k], W_t[k], 0.002)[0]
+    runs = [(q0, W, float(dt)), (q0_t, W_t, 0.002)]
 
     def body_step(q, w, h):
         return al.quat_integrate(q, w, h)
 
     wrong = {
-        "world_frame_omega": _rollout(q0, W, dt, lambda q, w, h: al.quat_integrate(
-            q, w, h, frame="world")),
-        "missing_half": _rollout(q0, 2 * W, dt, body_step),
-        "euler_forward": _rollout(q0, W, dt, _euler_step),
-        "xyzw_order": np.roll(_rollout(np.roll(q0, 1), W, dt, body_step), -1, axis=1),
+        "world_frame_omega": [_rollout(a, b, h, lambda q, w, h: al.quat_integrate(
+            q, w, h, frame="world")) for a, b, h in runs],
+        "missing_half": [_rollout(a, 2 * b, h, body_step) for a, b, h in runs],
+        "euler_forward": [_rollout(a, b, h, _euler_step) for a, b, h in runs],
+        "xyzw_order": [np.roll(_rollout(np.roll(a, 1), b, h, body_step), -1, axis=1)
+                       for a, b, h in runs],
     }
+    refs = [ref, ref_t]
     checks.append(Check(
         name="integrate_trajectory: 2000 MuJoCo steps of a tumbling free_body",
-        func="integrate_trajectory", cases=[(q0, W, float(dt))], expected=[ref], points=4,
-        tol=1e-9, error_fn=_guarded(_per_row_sign_free(ref)),
+        func="integrate_trajectory", cases=runs, expected=refs, points=4,
+        tol=1e-9, error_fn=_guarded(_per_row_sign_free(refs)),
+        labels=["MuJoCo free_body, 2000 steps", "half turns about x, z, x, then a tumble "
+                "(mju_quatIntegrate)"],
         description="Integrate the angular velocities MuJoCo used in each step (qvel after "
                     "the step) from the initial orientation; every one of the 2001 "
-                    "orientations is compared with MuJoCo's qpos (up to sign).",
+                    "orientations is compared with MuJoCo's qpos (up to sign). Also a fixed "
+                    "run of half turns, checked with mju_quatIntegrate.",
         mistakes=[Mistake("integration_not_normalized", match=_not_normalized(
-                      [[ref, wrong["euler_forward"]]]))]
-        + [Mistake(k, [v]) for k, v in wrong.items()],
+                      [[r, e] for r, e in zip(refs, wrong["euler_forward"], strict=True)]))]
+        + [Mistake(k, v) for k, v in wrong.items()],
         mistake_tol=1e-6,
         ghost=Ghost(body=tr["body"], time=tr["time"], q_world_body=ref,
                     p_world_body=tr["p_world_body"], half_size=tuple(tr["half_size"]),

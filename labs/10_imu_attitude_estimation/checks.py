@@ -306,6 +306,11 @@ def build_checks(rng: np.random.Generator) -> list[Check]:
                0.02, 0.1, "heading -143°, gyro 0: the correction alone")
     fixed_case(al.quat_from_axis_angle([1.0, -1.0, 0], 2e-7), [0, 0, 0], [0.0, 0.0, G],
                0.01, 0.02, "estimate 2e-7 rad off: a tiny correction, still due")
+    for k, ax in enumerate("xyz"):  # answers whose largest component is x, then y, then z
+        e = np.zeros(3)
+        e[k] = 1.0
+        fixed_case(al.quat_from_axis_angle(e, np.radians(175)), [0.2, -0.1, 0.3],
+                   [0.5, -0.3, -9.7], 0.01, 0.5, f"upside down, about {ax}")
     Q = np.concatenate([qs, fq])
     GY, AC = np.concatenate([gy, fg]), np.concatenate([ac, fa])
     DT, TAU = dts + fdt, taus + ftau
