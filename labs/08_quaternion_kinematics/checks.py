@@ -52,7 +52,7 @@ def _turns(dt: float) -> tuple[np.ndarray, np.ndarray]:
     """A fixed run that passes through orientations where each of w, x, y, z in turn is
     the largest component (a matrix-to-quaternion conversion takes every branch): half turns
     about body x, then z, then x, then a tumble; (q0, omegas) at timestep dt."""
-    n = 400
+    n = 150  # short: the student's code runs every step
     rate = np.pi / (n * dt)
     segs = [np.tile([rate, 0, 0], (n, 1)), np.tile([0, 0, rate], (n, 1)),
             np.tile([rate, 0, 0], (n, 1)), np.tile([1.0, -2.0, 0.5], (n, 1))]
