@@ -83,8 +83,9 @@ MESSAGES: dict[str, str] = {
         "the norm drift, and a quaternion that is not unit is no rotation."),
     "atan_quadrant": (
         "you used atan(y / x) where atan2(y, x) is needed. atan only returns angles in "
-        "(-π/2, π/2): when x < 0 (here a roll beyond ±90°, the vehicle upside down: a_z < 0) "
-        "the answer is off by 180°, and x = 0 divides by zero. Use np.arctan2(y, x)."),
+        "(-π/2, π/2): when x < 0 the answer is off by 180° (a roll read from an "
+        "accelerometer, for one, when a_z < 0: the vehicle past its side), and x = 0 divides "
+        "by zero. Use np.arctan2(y, x)."),
     "old_velocity": (
         "you used the angular velocity from BEFORE the step. MuJoCo's mj_step updates the "
         "orientation with the NEW velocity: q_{k+1} = q_k ⊗ exp(ω_{k+1} dt / 2)."),
