@@ -12,6 +12,7 @@ import numpy as np
 import attitude_lab as al
 from attitude_lab.grading.build import (
     cases,
+    guarded,
     half_turns,
     quat_of_quat,
     quats_from_outputs,
@@ -38,20 +39,6 @@ MSG_SMALL_ANGLE = (
 def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.linalg.norm(v, axis=-1, keepdims=True)
 
-
-
-def _guarded(error_fn):
-    """An error function that cannot raise in the grader: whatever the student's answer
-    makes it fail on (zero rows, NaN, odd shapes) is an infinite error, i.e. wrong."""
-    def fn(out, i):
-        try:
-            with np.errstate(all="ignore"):
-                e = float(error_fn(out, i))
-        except (ValueError, TypeError, IndexError, ZeroDivisionError, FloatingPointError,
-                OverflowError):
-            return float("inf")
-        return e if e == e else float("inf")
-    return fn
 
 def build_checks(rng: np.random.Generator) -> list[Check]:
     checks = []
@@ -124,7 +111,7 @@ def build_checks(rng: np.random.Generator) -> list[Check]:
     checks.append(Check(
         name="axis_angle_from_quat: incl. w < 0, 0° and 180°", func="axis_angle_from_quat",
         cases=cases(qa), expected=[[a, np.float64(t)] for a, t in zip(ax_e, an_e, strict=True)],
-        points=2, tol=1e-9, error_fn=_guarded(err_aa),
+        points=2, tol=1e-9, error_fn=guarded(err_aa),
         description="Unit axis and angle in [0, π] reproducing q (up to sign); any unit axis "
                     "is accepted for the identity.",
         mistakes=[Mistake("gimbal_nan", match=lambda out, i: not np.all(np.isfinite(
@@ -186,7 +173,7 @@ def build_checks(rng: np.random.Generator) -> list[Check]:
 
     checks.append(Check(
         name="quat_log: shortest rotation vector vs mju_quat2Vel", func="quat_log",
-        cases=cases(ql), expected=rows(logs), points=1, tol=1e-9, error_fn=_guarded(err_log),
+        cases=cases(ql), expected=rows(logs), points=1, tol=1e-9, error_fn=guarded(err_log),
         mistake_tol=1e-10,  # tiny inputs: every answer is within 1e-6 of zero there
         description="log of unit quaternions (some with w < 0, incl. ±identity, a half turn, "
                     "tiny angles): the rotation vector with angle ≤ π, as MuJoCo's "

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 import attitude_lab as al
-from attitude_lab.grading.build import cases, random_quats, rows, scalars
+from attitude_lab.grading.build import cases, guarded, random_quats, rows, scalars
 from attitude_lab.grading.checks import Check, Ghost, Mistake
 from attitude_lab.sim import samples
 
@@ -87,20 +87,6 @@ def _not_normalized(references: list[list[np.ndarray]]):
         return False
     return match
 
-
-
-def _guarded(error_fn):
-    """An error function that cannot raise in the grader: whatever the student's answer
-    makes it fail on (zero rows, NaN, odd shapes) is an infinite error, i.e. wrong."""
-    def fn(out, i):
-        try:
-            with np.errstate(all="ignore"):
-                e = float(error_fn(out, i))
-        except (ValueError, TypeError, IndexError, ZeroDivisionError, FloatingPointError,
-                OverflowError):
-            return float("inf")
-        return e if e == e else float("inf")
-    return fn
 
 def build_checks(rng: np.random.Generator) -> list[Check]:
     checks = []
@@ -215,7 +201,7 @@ def build_checks(rng: np.random.Generator) -> list[Check]:
     checks.append(Check(
         name="integrate_trajectory: 2000 MuJoCo steps of a tumbling free_body",
         func="integrate_trajectory", cases=runs, expected=refs, points=4,
-        tol=1e-9, error_fn=_guarded(_per_row_sign_free(refs)),
+        tol=1e-9, error_fn=guarded(_per_row_sign_free(refs)),
         labels=["MuJoCo free_body, 2000 steps", "half turns about x, z, x, then a tumble "
                 "(mju_quatIntegrate)"],
         description="Integrate the angular velocities MuJoCo used in each step (qvel after "

@@ -27,7 +27,7 @@ import warnings
 import numpy as np
 
 import attitude_lab as al
-from attitude_lab.grading.build import cases, random_quats, rows, scalars
+from attitude_lab.grading.build import cases, guarded, random_quats, rows, scalars
 from attitude_lab.grading.checks import Check, Ghost, Mistake
 from attitude_lab.sim import samples
 
@@ -169,20 +169,6 @@ def wobble_flight(rng: np.random.Generator) -> dict:
     return fl
 
 
-
-def _guarded(error_fn):
-    """An error function that cannot raise in the grader: whatever the student's answer
-    makes it fail on (zero rows, NaN, odd shapes) is an infinite error, i.e. wrong."""
-    def fn(out, i):
-        try:
-            with np.errstate(all="ignore"):
-                e = float(error_fn(out, i))
-        except (ValueError, TypeError, IndexError, ZeroDivisionError, FloatingPointError,
-                OverflowError):
-            return float("inf")
-        return e if e == e else float("inf")
-    return fn
-
 def build_checks(rng: np.random.Generator) -> list[Check]:
     checks = []
     # --- accelerometer model vs MuJoCo's sensor
@@ -248,7 +234,7 @@ def build_checks(rng: np.random.Generator) -> list[Check]:
         points=2, tol=1e-9,
         labels=[f"roll {np.degrees(r):.0f}°, pitch {np.degrees(p):.0f}°"
                 for r, p in zip(roll, pitch, strict=True)],
-        error_fn=_guarded(lambda out, i: float(np.max(np.abs(_wrap(
+        error_fn=guarded(lambda out, i: float(np.max(np.abs(_wrap(
             np.array([out[0], out[1]]) - [roll[i], pitch[i]]))))),
         description="ZYX roll and pitch of a vehicle at rest from its accelerometer (any "
                     "scale), including rolls beyond ±90° (upside down); the yaw is "
@@ -389,7 +375,7 @@ def build_checks(rng: np.random.Generator) -> list[Check]:
         name=f"estimate_attitude: {WOBBLE_TILT_DEG:g}° wobble at {WOBBLE_HZ:g} rev/s, gyro "
              f"bias {GYRO_BIAS} rad/s, {START_ERROR_DEG:g}° start error",
         func="estimate_attitude", cases=[(q0, gyros, accels, float(dt), float(tau))],
-        expected=[q_true], points=3, tol=TILT_TOL_DEG, error_fn=_guarded(err_traj),
+        expected=[q_true], points=3, tol=TILT_TOL_DEG, error_fn=guarded(err_traj),
         description=f"Run your filter over {DURATION_S:g} s of the quadrotor's IMU "
                     f"(tau = {tau} s) from a {START_ERROR_DEG:g}° wrong start while the "
                     f"quadrotor wobbles: body z tilted {WOBBLE_TILT_DEG:g}° about a "

@@ -87,3 +87,17 @@ def quat_of_quat(q: np.ndarray) -> np.ndarray:
     """A student's quaternion for display (normalized)."""
     q = np.asarray(q, dtype=np.float64).reshape(4)
     return al.quat_normalize(q)
+
+
+def guarded(error_fn: Callable[[Any, int], float]) -> Callable[[Any, int], float]:
+    """An error function that cannot raise in the grader: whatever a student's answer makes
+    it fail on (zero rows, NaN, odd shapes, overflow) is an infinite error, i.e. wrong."""
+    def fn(out: Any, i: int) -> float:
+        try:
+            with np.errstate(all="ignore"):
+                e = float(error_fn(out, i))
+        except (ValueError, TypeError, IndexError, ZeroDivisionError, FloatingPointError,
+                OverflowError):
+            return float("inf")
+        return e if e == e else float("inf")
+    return fn
