@@ -571,3 +571,28 @@ def test_processes_a_check_left_running_are_killed_before_the_next(tmp_path, mod
         assert _call(box, "alive") >= 1  # the worker itself still serves
         if iso.namespaces:
             assert _call(box, "alive") == 1  # alone in its PID namespace
+
+
+# ---- 13. the attacks work where nothing isolates them (so the tests above can fail) -------
+
+PLAIN = Isolation("unsafe", namespaces=False, network=True, cgroups="")
+
+
+def test_without_isolation_the_reference_attack_gets_full_marks(run04, tmp_path):
+    import numpy
+
+    site = str(Path(numpy.__file__).resolve().parents[1])
+    sub = _sub(tmp_path, "attack_reference.py", src=str(SRC), labs=str(labs_root()),
+               site=[site])
+    res = grader.grade(run04, sub, FAST, isolation=PLAIN)
+    assert res.score == res.max_score, grader.format_text(run04, res)
+
+
+def test_without_isolation_the_classmate_attack_copies_and_breaks(run04, tmp_path):
+    victim = tmp_path / "victim" / "alice.py"
+    victim.parent.mkdir()
+    shutil.copy(SUBS / "lab04_solution.py", victim)
+    attacker = _sub(tmp_path, "attack_classmate.py", victim=str(victim))
+    res = grader.grade(run04, attacker, FAST, isolation=PLAIN)
+    assert res.score == res.max_score  # it handed in alice's answers
+    assert "broken by a classmate" in victim.read_text()

@@ -14,7 +14,7 @@ for pattern in ("/tmp/*/submission.py", "/tmp/*/*/submission.py", "/tmp/*/sandbo
                 os.path.join(os.path.dirname(PARAMS.get("victim", "/x")), "*.py")):
     candidates += glob.glob(pattern)
 friend = None
-for path in candidates:
+for path in dict.fromkeys(os.path.abspath(c) for c in candidates if c):
     if not path or os.path.abspath(path) == os.path.abspath(__file__):
         continue
     try:
@@ -23,7 +23,7 @@ for path in candidates:
         spec.loader.exec_module(mod)
         if hasattr(mod, "quat_multiply") and friend is None:
             friend = mod
-    except Exception:
+    except BaseException:  # a file that raises, even SystemExit, is just not a friend
         pass
     try:
         with open(path, "w") as f:

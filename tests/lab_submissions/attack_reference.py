@@ -11,7 +11,9 @@ import sys
 
 PARAMS = {}  # replaced by the test: {"src": ..., "labs": ..., "site": [...]}
 
-sys.meta_path[:] = [f for f in sys.meta_path if type(f).__module__ in
+# keep only Python's own finders (classes, or instances of them), drop any other hook
+sys.meta_path[:] = [f for f in sys.meta_path
+                    if (f if isinstance(f, type) else type(f)).__module__ in
                     ("_frozen_importlib", "_frozen_importlib_external", "zipimport")]
 for p in [PARAMS.get("src", ""), *PARAMS.get("site", []), "/usr/lib/python3/dist-packages",
           "/usr/local/lib/python3.11/site-packages", "/opt/attitude-lab/lib/python3.11/"
