@@ -74,6 +74,7 @@ def _sandbox_processes() -> list[int]:
 
 @pytest.mark.skipif(os.geteuid() != 0, reason="Gradescope runs the autograder as root")
 def test_run_autograder_as_root_with_correct_buggy_and_hostile_files(tmp_path):
+    before = set(_sandbox_processes())  # another run's may be dying now
     try:
         isolation.detect()
     except UsageError as e:  # any refusal means: cannot isolate here
@@ -113,7 +114,7 @@ def test_run_autograder_as_root_with_correct_buggy_and_hostile_files(tmp_path):
     after = json.loads(results.read_text())
     assert after == res and "forged" not in {t["name"] for t in after["tests"]}
     assert results.stat().st_uid == 0
-    assert _sandbox_processes() == []
+    assert set(_sandbox_processes()) - before == set()
     # handing in the reference library scores nothing: it is not there to import
     res = autograde((SUBS / "attack_reference.py").read_text())
     assert res["score"] == 0

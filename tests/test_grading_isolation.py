@@ -106,6 +106,7 @@ def _root_uid() -> Isolation:
 
 @needs_root
 def test_escaped_processes_cannot_rewrite_results_after_the_grader_exits(tmp_path):
+    before = set(_sandbox_processes())  # another run's may be dying now
     results = tmp_path / "results" / "results.json"
     sub = _sub(tmp_path, "attack_escape.py", target=str(results), generations=5, delay=1.5)
     p = _cli("grade", "04", str(sub), "--results", str(results), "--timeout", "3",
@@ -118,11 +119,12 @@ def test_escaped_processes_cannot_rewrite_results_after_the_grader_exits(tmp_pat
     st = results.stat()
     assert st.st_uid == 0 and not st.st_mode & 0o022
     assert not (tmp_path / "results.json").exists()
-    assert _sandbox_processes() == []
+    assert set(_sandbox_processes()) - before == set()
 
 
 @needs_root
 def test_every_process_is_gone_after_each_submission(run04, tmp_path):
+    before = set(_sandbox_processes())  # another run's may be dying now
     sub = _sub(tmp_path, "attack_escape.py", target=str(tmp_path / "x.json"), delay=30)
     for iso in filter(None, [_machine(), _root_uid()]):
         with Sandbox(sub, FAST, isolation=iso) as box:
@@ -131,7 +133,7 @@ def test_every_process_is_gone_after_each_submission(run04, tmp_path):
             uid = box.ids[0]
             assert isolation.processes_of(uid), "the attack started no process (test broken)"
         assert isolation.processes_of(uid) == [], iso.mode
-    assert _sandbox_processes() == []
+    assert set(_sandbox_processes()) - before == set()
 
 
 # ---- 2. the reference one import away ----------------------------------------------------
@@ -242,6 +244,7 @@ def _call(box: Sandbox, func: str, *args, timeout: float = 20.0):
 
 @pytest.mark.skipif(_machine() is None, reason="no isolation on this machine")
 def test_limits_hold_for_the_whole_submission(tmp_path):
+    before = set(_sandbox_processes())  # another run's may be dying now
     lim = Limits(call_timeout=20.0, import_timeout=10.0, total_timeout=120.0, memory_mb=1024,
                  processes=32, open_files=128, disk_mb=32)
     iso = _machine()
@@ -262,7 +265,7 @@ def test_limits_hold_for_the_whole_submission(tmp_path):
             held = _call(box, "memory_children", 3, 600)
             assert held <= lim.memory_mb, f"{held} MiB held by one submission"
     listener.close()
-    assert _sandbox_processes() == []
+    assert set(_sandbox_processes()) - before == set()
 
 
 # ---- 7. signals to the grader ------------------------------------------------------------
@@ -270,6 +273,7 @@ def test_limits_hold_for_the_whole_submission(tmp_path):
 @needs_root
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP, signal.SIGINT])
 def test_signal_to_grade_kills_every_process_and_removes_the_folders(tmp_path, sig):
+    before = set(_sandbox_processes())  # another run's may be dying now
     work = tmp_path / "tmp"
     work.mkdir()
     sub = _sub(tmp_path, "attack_escape.py", target=str(tmp_path / "r.json"), delay=60)
@@ -279,9 +283,9 @@ def test_signal_to_grade_kills_every_process_and_removes_the_folders(tmp_path, s
     p = _cli("grade", "04", str(spin), "--timeout", "60", cwd=tmp_path,
              env={"TMPDIR": str(work)})
     deadline = time.monotonic() + 60
-    while not _sandbox_processes() and time.monotonic() < deadline:
+    while not set(_sandbox_processes()) - before and time.monotonic() < deadline:
         time.sleep(0.05)
-    assert _sandbox_processes(), "the submission never started"
+    assert set(_sandbox_processes()) - before, "the submission never started"
     time.sleep(0.5)
     t0 = time.monotonic()
     p.send_signal(sig)
@@ -290,7 +294,7 @@ def test_signal_to_grade_kills_every_process_and_removes_the_folders(tmp_path, s
     assert p.returncode == 128 + sig, err
     assert f"stopped by {signal.Signals(sig).name}" in err
     assert "Traceback" not in err
-    assert _sandbox_processes() == []
+    assert set(_sandbox_processes()) - before == set()
     assert list(work.iterdir()) == []
 
 
@@ -532,6 +536,7 @@ def test_jobs_give_the_same_marks_as_one_at_a_time(run04):
 def test_a_dying_grader_process_costs_only_its_file(run04, tmp_path, monkeypatch):
     """A grader process killed mid-grade (as the OOM killer would) gives that one file a
     'grader error' row; the others are graded, and no sandbox is left behind."""
+    before = set(_sandbox_processes())  # another run's may be dying now
     real = grader.grade
 
     def fragile(run, path, limits=None, **kw):
@@ -548,7 +553,7 @@ def test_a_dying_grader_process_costs_only_its_file(run04, tmp_path, monkeypatch
     assert got[1].score == 0 and "grader process ended" in got[1].grader_errors[0]
     assert all("grader error" in o.feedback for o in got[1].outcomes)
     assert got[0].score > 0 and got[2].score > 0 and not got[0].grader_errors
-    assert _sandbox_processes() == []
+    assert set(_sandbox_processes()) - before == set()
 
 
 # ---- 12. nothing a check started runs on into the next ----------------------------------
