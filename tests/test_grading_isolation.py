@@ -513,7 +513,7 @@ def test_memory_limit_too_small_to_start_is_named(tmp_path, memory_mb):
         info = box.start()
     assert not info.ok and info.failure is not None and info.failure.kind == "limit"
     assert "too small to start Python" in info.failure.message
-    assert "--memory" in info.failure.message and "sys.exit" not in info.failure.message
+    assert "MiB" in info.failure.message and "sys.exit" not in info.failure.message
 
 
 # ---- 11. parallel grading gives the serial marks; a failure costs one row -----------------

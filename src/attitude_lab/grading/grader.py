@@ -161,11 +161,6 @@ def grade(run: GradingRun, submission: str | os.PathLike[str],
                                 grader_errors=[f"{what}\n{traceback.format_exc()}"])
 
 
-# What a worker that could not even start Python with NumPy leaves on its stderr.
-_STARTUP_MEMORY_SIGNS = ("MemoryError", "failed to map segment", "Memory allocation",
-                         "Cannot allocate memory", "std::bad_alloc", "out of memory")
-
-
 class _Meter:
     """``box.call`` for one submission: counts the decoded bytes of every answer against
     :data:`MAX_SUBMISSION_DECODED_BYTES` and scrubs the grader's paths from relayed text."""
@@ -196,8 +191,7 @@ def _import_problem(info: Any, stderr: str, limits: Limits, name: str) -> tuple[
     """(summary, full text) of a failed start: grader's words, then the student's, fenced."""
     f = info.failure
     if f is not None:
-        if f.kind == "limit" or (f.kind == "died"
-                                 and any(s in stderr for s in _STARTUP_MEMORY_SIGNS)):
+        if f.kind == "limit":  # the sandbox's own word: the limit, not the student's file
             summary = (f"the grader's memory limit ({limits.memory_mb} MiB, --memory) is "
                        "too small to start Python with NumPy - not a problem in your file; "
                        f"the instructor must raise it (e.g. --memory {SAFE_MEMORY_MB})")

@@ -356,7 +356,7 @@ class Sandbox:
         if self.limits.memory_mb < MIN_MEMORY_MB:
             info = ImportInfo(ok=False, failure=WorkerError(
                 "limit", f"the memory limit ({self.limits.memory_mb} MiB) is too small to "
-                f"start Python with NumPy: give --memory {MIN_MEMORY_MB} or more"))
+                f"start Python with NumPy (it needs {MIN_MEMORY_MB} MiB or more)"))
             self.import_info = info
             return info
         if self.isolation.mode == "unsafe":
