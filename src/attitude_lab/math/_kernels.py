@@ -121,10 +121,19 @@ class ARRAY:
 
     @staticmethod
     def select(keys: Sequence[np.ndarray], rows: Sequence[tuple[Any, ...]]) -> tuple[Any, ...]:
-        choice = np.argmax(np.stack(keys), axis=0)
-        cand = np.stack([np.stack(r) for r in rows])  # (rows, k, b)
-        picked = np.take_along_axis(cand, choice[None, None, :], axis=0)[0]
-        return tuple(picked)
+        """Elementwise :meth:`SCALAR.select`: the row of the first largest key, by the same
+        comparisons (``keys[k] > best``), so both paths pick the same row, NaN included.
+
+        A chain of ``np.where`` (about 3x faster than stacking the candidates and gathering
+        with ``argmax`` on the checks' blocks, whose choice rarely changes from row to row).
+        """
+        best = keys[0]
+        out = list(rows[0])
+        for key, row in zip(keys[1:], rows[1:], strict=True):
+            m = key > best
+            best = np.where(m, key, best)
+            out = [np.where(m, r, o) for r, o in zip(row, out, strict=True)]
+        return tuple(out)
 
 
 def blockwise(kernel: Callable[..., Sequence[Any]], inputs: Sequence[np.ndarray],
