@@ -4,10 +4,11 @@ On any model (gravity, joints, actuators, contacts), under every integrator, fro
 chunk's :class:`~attitude_lab.sim.capture.Truth` (MuJoCo's ``subtree_angmom``, ``energy``
 and the bodies' world-frame velocities from ``cvel``) and its poses:
 
-- every body's centre of mass ``c_b = xpos_b + quat_rotate(xquat_b, body_ipos_b)`` and
-  world inertia ``I_b = R diag(body_inertia_b) Rᵀ`` with
-  ``R = matrix_from_quat(xquat_b ⊗ body_iquat_b)``; the velocity of the centre of mass
-  ``v_b = v_origin_b + ω_b × (c_b − xpos_b)``;
+- every body's world inertia ``I_b = R diag(body_inertia_b) Rᵀ`` with
+  ``R = R_world_inertial = matrix_from_quat(xquat_b ⊗ body_iquat_b)`` and centre of mass
+  ``c_b = xpos_b + R (quat_rotate(body_iquat_b*, body_ipos_b))`` (``R_world_body ipos``,
+  through the inertial axes: one matrix per body-step serves both); the velocity of the
+  centre of mass ``v_b = v_origin_b + ω_b × (c_b − xpos_b)``;
 - ``subtree_angmom``: for the subtree ``S`` of every body, about its centre of mass
   ``c_S = Σ m_b c_b / Σ m_b`` (velocity ``v_S`` likewise),
   ``L_S = Σ_{b∈S} I_b ω_b + m_b (c_b − c_S) × (v_b − v_S)``, vs MuJoCo's
@@ -67,16 +68,21 @@ def subtree_members(parentid: np.ndarray) -> np.ndarray:
     return S
 
 
+def _components(x: np.ndarray) -> np.ndarray:
+    """(n, B, k) -> (k, n, B), contiguous: each component a contiguous (n, B) block, so the
+    arithmetic below runs on whole blocks instead of strided 3-vectors."""
+    return np.ascontiguousarray(np.moveaxis(x, -1, 0))
+
+
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``a × b`` over the last axis (components written out: several times faster than
-    ``np.cross`` on (n, B, 3) blocks)."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack((a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0), axis=-1)
+    """``a × b`` of component-major (3, ...) arrays."""
+    return np.stack((a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]))
 
 
 def _norm(v: np.ndarray) -> np.ndarray:
-    return np.sqrt(np.einsum("...i,...i->...", v, v))
+    """Euclidean norm of component-major (3, ...) arrays -> (...)."""
+    return np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
 
 
 def body_dynamics(info: ModelInfo, chunk: Chunk) -> dict[str, np.ndarray]:
@@ -85,27 +91,34 @@ def body_dynamics(info: ModelInfo, chunk: Chunk) -> dict[str, np.ndarray]:
     Returns
     -------
     dict
-        ``com`` (n, B, 3) m, world frame; ``vcom`` (n, B, 3) m/s, the velocity of the centre
-        of mass; ``omega`` (n, B, 3) rad/s, world frame; ``spin`` (n, B, 3) kg·m²/s, the
-        angular momentum ``I_b ω_b`` about the centre of mass; ``rot_energy`` (n, B) J,
-        ``½ ω_bᵀ I_b ω_b``; ``B = nbody - 1``.
+        Component-major arrays (``x[i]`` is component ``i``, an (n, B) block; ``B = nbody -
+        1``), world frame: ``com`` (3, n, B) m; ``vcom`` (3, n, B) m/s, the velocity of the
+        centre of mass; ``omega`` (3, n, B) rad/s; ``spin`` (3, n, B) kg·m²/s, the angular
+        momentum ``I_b ω_b`` about the centre of mass; and ``rot_energy`` (n, B) J,
+        ``½ ω_bᵀ I_b ω_b``.
     """
     truth = chunk.truth
-    xquat, xpos = chunk.xquat[:, 1:], chunk.xpos[:, 1:]
+    xquat = chunk.xquat[:, 1:]
     n, B = xquat.shape[0], xquat.shape[1]
-    offset = al.quat_rotate(xquat, np.broadcast_to(info.body_ipos[1:], (n, B, 3)))
-    com = xpos + offset                                        # c_b = xpos + R ipos
     # R_world_inertial = matrix_from_quat(xquat ⊗ iquat); I_b ω = R diag(I) Rᵀ ω
     R = al.matrix_from_quat(al.quat_multiply(
         xquat, np.broadcast_to(info.body_iquat[1:], (n, B, 4))))
-    omega = truth.body_angvel[:, 1:]
-    w0, w1, w2 = omega[..., 0:1], omega[..., 1:2], omega[..., 2:3]
-    w_in = R[..., 0, :] * w0 + R[..., 1, :] * w1 + R[..., 2, :] * w2   # Rᵀ ω
-    h_in = info.body_inertia[1:] * w_in                                # diag(I) Rᵀ ω
-    spin = (R[..., :, 0] * h_in[..., 0:1] + R[..., :, 1] * h_in[..., 1:2]
-            + R[..., :, 2] * h_in[..., 2:3])
-    rot_energy = 0.5 * np.einsum("nbi,nbi->nb", w_in, h_in)
-    vcom = truth.body_linvel[:, 1:] + _cross(omega, offset)
+    r = _components(R.reshape(n, B, 9))                          # r[3 i + j] = R[i, j]
+    # c_b = xpos + R_world_body ipos = xpos + R_world_inertial (R_body_inertialᵀ ipos): the
+    # centre of mass in the inertial axes is one vector per body (quat_rotate by iquat*)
+    ipos_in = al.quat_rotate(al.quat_conjugate(info.body_iquat[1:]), info.body_ipos[1:])
+    offset = np.stack([r[3 * i] * ipos_in[:, 0] + r[3 * i + 1] * ipos_in[:, 1]
+                       + r[3 * i + 2] * ipos_in[:, 2] for i in range(3)])
+    com = _components(chunk.xpos[:, 1:]) + offset
+    omega = _components(truth.body_angvel[:, 1:])
+    w0, w1, w2 = omega
+    w_in = [r[j] * w0 + r[3 + j] * w1 + r[6 + j] * w2 for j in range(3)]   # Rᵀ ω
+    inertia = info.body_inertia[1:]
+    h_in = [inertia[:, j] * w_in[j] for j in range(3)]                    # diag(I) Rᵀ ω
+    spin = np.stack([r[3 * i] * h_in[0] + r[3 * i + 1] * h_in[1] + r[3 * i + 2] * h_in[2]
+                     for i in range(3)])
+    rot_energy = 0.5 * (w_in[0] * h_in[0] + w_in[1] * h_in[1] + w_in[2] * h_in[2])
+    vcom = _components(truth.body_linvel[:, 1:]) + _cross(omega, offset)
     return {"com": com, "vcom": vcom, "omega": omega, "spin": spin, "rot_energy": rot_energy}
 
 
@@ -146,7 +159,9 @@ def check_momentum_energy_truth(info: ModelInfo, chunk: Chunk, tol: dict | None 
 
     # --- subtree angular momentum about each subtree's centre of mass:
     # L_S = Σ_S (I ω + m c × v) − M_S c_S × v_S, with c, v taken relative to the whole
-    # model's centre of mass (so the sums do not grow with the distance from the origin)
+    # model's centre of mass (so the sums do not grow with the distance from the origin).
+    # Sums over a subtree are products with the membership matrix S on the body axis:
+    # (3, n, B) @ Sᵀ, one matrix product per component over the whole chunk.
     S = subtree_members(info.body_parentid)[1:, 1:].astype(np.float64)   # (B, B)
     Sm = S * mass
     msub = Sm.sum(axis=1)
@@ -157,27 +172,26 @@ def check_momentum_energy_truth(info: ModelInfo, chunk: Chunk, tol: dict | None 
     # momentum terms are then rounding, not information (the scale must say so)
     c_abs, v_abs = _norm(com), _norm(vcom)
     if total > 0:
-        c_ref = np.einsum("b,nbi->ni", mass, com)[:, None] / total
-        v_ref = np.einsum("b,nbi->ni", mass, vcom)[:, None] / total
-        com, vcom = com - c_ref, vcom - v_ref
-    orbit = mass[:, None] * _cross(com, vcom)                  # m c × v, (n, B, 3)
-    safe = np.where(heavy, msub, 1.0)[:, None]
-    c_sub = np.matmul(Sm, com) / safe                          # (n, B, 3)
-    v_sub = np.matmul(Sm, vcom) / safe
-    own = msub[:, None] * _cross(c_sub, v_sub)
-    L = np.matmul(S, spin + orbit) - own
+        com = com - (com @ mass)[..., None] / total
+        vcom = vcom - (vcom @ mass)[..., None] / total
+    orbit = mass * _cross(com, vcom)                          # m c × v, (3, n, B)
+    safe = np.where(heavy, msub, 1.0)
+    c_sub = (com @ Sm.T) / safe                                # (3, n, B)
+    v_sub = (vcom @ Sm.T) / safe
+    own = msub * _cross(c_sub, v_sub)
+    L = (spin + orbit) @ S.T - own
     orbit_scale = mass * (_norm(com) * v_abs + c_abs * _norm(vcom))         # (n, B)
-    own_scale = np.matmul(Sm, orbit_scale[..., None])[..., 0]               # ≥ |own| terms
-    scale = np.matmul(S, (_norm(spin) + orbit_scale)[..., None])[..., 0] + own_scale
-    err = _relative(_norm(L - truth.subtree_angmom[:, 1:]), scale)
+    own_scale = orbit_scale @ Sm.T                                          # ≥ |own| terms
+    scale = (_norm(spin) + orbit_scale) @ S.T + own_scale
+    err = _relative(_norm(L - _components(truth.subtree_angmom[:, 1:])), scale)
     err[:, ~heavy] = np.nan                                    # massless subtrees: no COM
     out.append(worst_result(NAMES[0], DESCRIPTIONS[0], tolerance(NAMES[0], tol), err,
                             list(info.body_names[1:])))
 
     # --- kinetic energy
-    trans = 0.5 * mass * np.einsum("nbi,nbi->nb", dyn["vcom"], dyn["vcom"])
-    rot = dyn["rot_energy"]
-    ke = trans.sum(axis=1) + rot.sum(axis=1)
+    v = dyn["vcom"]
+    trans = 0.5 * mass * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    ke = trans.sum(axis=1) + dyn["rot_energy"].sum(axis=1)
     scale = ke.copy()                                          # every term is >= 0
     if info.dof_armature.size and np.any(info.dof_armature != 0):
         arm = 0.5 * np.einsum("v,nv,nv->n", info.dof_armature, chunk.qvel, chunk.qvel)
@@ -193,7 +207,8 @@ def check_momentum_energy_truth(info: ModelInfo, chunk: Chunk, tol: dict | None 
         return out
     terms = []
     if info.gravity_enabled and np.any(info.gravity != 0):
-        terms.append(-mass * np.einsum("i,nbi->nb", info.gravity, dyn["com"]))
+        g, c = info.gravity, dyn["com"]
+        terms.append(-mass * (g[0] * c[0] + g[1] * c[1] + g[2] * c[2]))
     if info.springs_enabled and np.any(info.jnt_stiffness != 0):
         terms.append(_spring_terms(info, chunk.qpos))
     if terms:
