@@ -124,12 +124,11 @@ class _Job:
 
 class _Buffers:
     """One slot of the ring: MuJoCo's output (state rows 0..n, row 0 = initial; sensors;
-    controls) and the contiguous per-field arrays the chunk hands out (NumPy is several
-    times faster on contiguous (n, k, 4) arrays than on strided views of (n, 3..9) blocks)."""
+    controls), which the chunk's fields view, and the arrays of its :class:`Truth`."""
 
     def __init__(self, chunk_size: int, nstate: int, nsens: int, model: mujoco.MjModel,
-                 nus: int, rk4: bool = False) -> None:
-        c, nq, nv, nb, ns = chunk_size, model.nq, model.nv, model.nbody, model.nsite
+                 rk4: bool = False) -> None:
+        c, nv, nb = chunk_size, model.nv, model.nbody
         self.state = np.empty((c + 1, nstate))
         self.sens = np.empty((c, max(nsens, 1)))
         self.ctrl = np.zeros((c, model.nu))
@@ -137,13 +136,6 @@ class _Buffers:
         ncontrol = mujoco.mj_stateSize(model, _CONTROL_SPEC)
         self.control = self.ctrl if ncontrol == model.nu else np.zeros((c, ncontrol))
         self.step = np.empty(c, dtype=np.int64)
-        self.time = np.empty(c)
-        self.qpos, self.qpos_next = np.empty((c, nq)), np.empty((c, nq))
-        self.qvel, self.qvel_next = np.empty((c, nv)), np.empty((c, nv))
-        self.sensordata = np.empty((c, nus))
-        self.xpos, self.xquat = np.empty((c, nb, 3)), np.empty((c, nb, 4))
-        self.xmat = np.empty((c, nb, 3, 3))
-        self.site_xpos, self.site_xmat = np.empty((c, ns, 3)), np.empty((c, ns, 3, 3))
         # MuJoCo's own answers (Truth): body 0 has no sensors (NaN momentum, zero velocity)
         self.subtree_angmom = np.full((c, nb, 3), np.nan)
         self.body_linvel, self.body_angvel = np.zeros((c, nb, 3)), np.zeros((c, nb, 3))
@@ -249,7 +241,7 @@ class Simulation:
         self.rk4_check_every = int(rk4_check_every) if rk4 else 0
         self._rk4 = RK4Stages(m) if rk4 else None
         self._ring = [_Buffers(self.chunk_size, self._nstate, int(self._cm.nsensordata),
-                               m, self._nus, rk4) for _ in range(self.n_buffers)]
+                               m, rk4) for _ in range(self.n_buffers)]
         self._slot = 0
 
     def set_policy(self, policy: Any) -> None:
@@ -368,26 +360,25 @@ class Simulation:
         return n
 
     def _chunk(self, buf: _Buffers, start: int, n: int) -> Chunk:
-        """Copy MuJoCo's output rows into the slot's contiguous fields; a Chunk of views."""
+        """The Chunk of the slot's first ``n`` rows, with its Truth.
+
+        The pose, state and sensor fields are views into MuJoCo's output rows (``state``,
+        ``sens``), not copies: measured, a copy into contiguous fields costs the checking
+        thread more than the checks save by reading contiguous arrays (they take strided
+        per-body and per-site slices anyway)."""
         nq, nv, nb, ns = self.model.nq, self.model.nv, self.model.nbody, self.model.nsite
         st, sens = buf.state, buf.sens
         buf.step[:n] = np.arange(start, start + n)
-        buf.time[:n] = st[:n, 0]
-        buf.qpos[:n] = st[:n, 1:1 + nq]
-        buf.qvel[:n] = st[:n, 1 + nq:1 + nq + nv]
-        buf.qpos_next[:n] = st[1:n + 1, 1:1 + nq]
-        buf.qvel_next[:n] = st[1:n + 1, 1 + nq:1 + nq + nv]
-        buf.sensordata[:n] = sens[:n, :self._nus]
-        buf.xpos[:n] = sens[:n, self._sl_xpos].reshape(n, nb, 3)
-        buf.xquat[:n] = sens[:n, self._sl_xquat].reshape(n, nb, 4)
-        buf.xmat[:n] = sens[:n, self._sl_xmat].reshape(n, nb, 3, 3)
-        buf.site_xpos[:n] = sens[:n, self._sl_spos].reshape(n, ns, 3)
-        buf.site_xmat[:n] = sens[:n, self._sl_smat].reshape(n, ns, 3, 3)
-        chunk = Chunk(step=buf.step[:n], time=buf.time[:n], qpos=buf.qpos[:n],
-                      qvel=buf.qvel[:n], ctrl=buf.ctrl[:n], sensordata=buf.sensordata[:n],
-                      xpos=buf.xpos[:n], xquat=buf.xquat[:n], xmat=buf.xmat[:n],
-                      site_xpos=buf.site_xpos[:n], site_xmat=buf.site_xmat[:n],
-                      qpos_next=buf.qpos_next[:n], qvel_next=buf.qvel_next[:n])
+        chunk = Chunk(step=buf.step[:n], time=st[:n, 0], qpos=st[:n, 1:1 + nq],
+                      qvel=st[:n, 1 + nq:1 + nq + nv], ctrl=buf.ctrl[:n],
+                      sensordata=sens[:n, :self._nus],
+                      xpos=sens[:n, self._sl_xpos].reshape(n, nb, 3),
+                      xquat=sens[:n, self._sl_xquat].reshape(n, nb, 4),
+                      xmat=sens[:n, self._sl_xmat].reshape(n, nb, 3, 3),
+                      site_xpos=sens[:n, self._sl_spos].reshape(n, ns, 3),
+                      site_xmat=sens[:n, self._sl_smat].reshape(n, ns, 3, 3),
+                      qpos_next=st[1:n + 1, 1:1 + nq],
+                      qvel_next=st[1:n + 1, 1 + nq:1 + nq + nv])
         chunk.truth = self._truth(buf, start, n)
         return chunk
 
@@ -526,9 +517,7 @@ class Simulation:
         return _Job(self._rollout_and_scan, buf, n), buf, s, n
 
     def _rollout_and_scan(self, buf: _Buffers, n: int) -> tuple[np.ndarray, int | None]:
-        """In the worker thread: simulate and scan for divergence. (Copying the rows into
-        the chunk's fields is left to the consuming thread: measured, the simulation thread
-        is the busier one.)"""
+        """In the worker thread: simulate and scan for divergence."""
         warnings = self._rollout(buf, n)
         return warnings, self._first_bad(buf, n)
 
