@@ -150,13 +150,24 @@ def blockwise(kernel: Callable[..., Sequence[Any]], inputs: Sequence[np.ndarray]
     if n == 0:
         return outs
     b = min(block, n)
-    bufs = [np.empty((a.shape[1], b)) for a in inputs]   # component-major input blocks
+    # an input broadcast along the rows (stride 0: a constant vector, a fixed axis) enters
+    # the kernel as NumPy scalars: the same IEEE operations, without copying it per block
+    # and with scalar-by-array arithmetic (np.float64, never Python floats, so that a
+    # division by zero gives inf under errstate as on arrays, not ZeroDivisionError)
+    const = [n > 1 and a.strides[0] == 0 for a in inputs]
+    fixed = [list(np.asarray(a[0], dtype=np.float64)) if c else None
+             for a, c in zip(inputs, const, strict=True)]
+    bufs = [None if c else np.empty((a.shape[1], b))     # component-major input blocks
+            for a, c in zip(inputs, const, strict=True)]
     tmp = np.empty((sum(out_dims), b))                    # component-major output block
     for s in range(0, n, b):
         e = min(s + b, n)
         m = e - s
-        comps: list[np.ndarray] = []
-        for a, buf in zip(inputs, bufs, strict=True):
+        comps: list[Any] = []
+        for a, buf, f in zip(inputs, bufs, fixed, strict=True):
+            if buf is None:
+                comps.extend(f)
+                continue
             np.copyto(buf[:, :m], a[s:e].T)
             comps.extend(buf[:, :m])
         res = kernel(ARRAY, *comps, **static)
