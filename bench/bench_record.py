@@ -7,7 +7,7 @@ best of ``--repeat`` runs of each. Prints the ratio to the checked run, the file
 1,000 steps, the floor (below) and the goal's ratio: recorded / floor at most 1.3 (issue 14;
 the old goal, 1.25x the checked run, is below what rerun's encoder allows here).
 
-Usage: ``python bench/bench_record.py [--steps N] [--repeat R] [--no-background]``
+Usage: ``python bench/bench_record.py [--steps N] [--repeat R]``
 
 Where the time goes (see the ``attitude_lab.record.sink`` docstring): the checked run alone
 keeps both cores busy (simulation thread + checking thread), so every CPU second the
@@ -41,16 +41,17 @@ def _sim(name: str, keyframe: str):
     return Simulation(model, name=nm, keyframe=keyframe)
 
 
-def _run(name: str, keyframe: str, steps: int, path: Path | None,
-         background: bool = True) -> float:
+def _run(name: str, keyframe: str, steps: int, path: Path | None) -> float:
     from attitude_lab.pipeline import execute, run_info
     from attitude_lab.record.sink import RerunSink
 
     sim = _sim(name, keyframe)
     sinks = []
+    if path is not None:
+        path.unlink(missing_ok=True)     # not timed: freeing the last run's file (~15 ms)
     t0 = time.perf_counter()
     if path is not None:
-        sinks.append(RerunSink(sim.info, run_info(sim), save=path, background=background))
+        sinks.append(RerunSink(sim.info, run_info(sim), save=path))
     execute(sim, steps, sinks=sinks)   # finish() flushes and closes the file
     return time.perf_counter() - t0
 
@@ -108,6 +109,7 @@ def _run_floor(name: str, keyframe: str, steps: int, path: Path) -> float:
     from attitude_lab.pipeline import execute
 
     sim = _sim(name, keyframe)
+    path.unlink(missing_ok=True)
     t0 = time.perf_counter()
     execute(sim, steps, sinks=[FloorSink(sim.info, path)])
     return time.perf_counter() - t0
@@ -117,8 +119,6 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=100_000)
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--no-background", action="store_true",
-                    help="encode on the caller's thread instead of the sink's worker")
     args = ap.parse_args()
     ok = True
     with tempfile.TemporaryDirectory() as tmp:
@@ -130,7 +130,7 @@ def main() -> int:
             base, rec, floor = [], [], []
             for _ in range(args.repeat):
                 base.append(_run(name, kf, args.steps, None))
-                rec.append(_run(name, kf, args.steps, path, not args.no_background))
+                rec.append(_run(name, kf, args.steps, path))
                 floor.append(_run_floor(name, kf, args.steps, Path(tmp) / "floor.rrd"))
             b, r, f = min(base), min(rec), min(floor)
             size = os.path.getsize(path)

@@ -480,6 +480,59 @@ def _temporal(path: Path) -> dict[str, list]:
     return out
 
 
+DRIFTING_BOX = """<mujoco><option gravity="0 0 0" timestep="0.002"/><worldbody>
+<body name="box"><freejoint/><geom type="box" size="0.1 0.1 0.1"/></body></worldbody>
+<keyframe><key name="drift" qvel="{v} 0 0 0.3 0.2 0.1"/></keyframe></mujoco>"""
+
+
+def _stored_layouts(monkeypatch, sim: Simulation, path: Path, steps: int,
+                    make_fail: bool = False) -> list[dict]:
+    """Record ``sim`` to a file; return the failures and extent of every blueprint the sink
+    made (a file-only sink makes one only to store it)."""
+    stored: list[dict] = []
+    from attitude_lab.record import sink as sink_module
+
+    real_bp = sink_module.default_blueprint
+
+    def spy(*a, **k):
+        stored.append({"failed": set(k.get("failed", ())), "extent": k.get("extent")})
+        return real_bp(*a, **k)
+
+    monkeypatch.setattr(sink_module, "default_blueprint", spy)
+    if make_fail:
+        monkeypatch.setattr(al, "matrix_from_quat",
+                            lambda q, _m=al.matrix_from_quat: np.swapaxes(_m(q), -1, -2))
+    sink = RerunSink(sim.info, run_info(sim), save=path)
+    report = execute(sim, steps, sinks=[sink])
+    assert report.passed != make_fail
+    return stored
+
+
+@pytest.mark.parametrize("speed,fail,want", [
+    (0.0, False, 1),     # stays in frame: the layout of the first chunk is the file's
+    (3.0, False, 2),     # flies out of the first chunk's frame: framed again at the end
+    (0.0, True, 2),      # a check fails: stored again with it drawn red
+])
+def test_the_layout_is_stored_once_unless_the_end_changes_it(tmp_path, monkeypatch, speed,
+                                                             fail, want):
+    """A blueprint is ~0.4 MB of a file: the sink stores it after the first chunk and again
+    at the end only where the end changes it (failures, a scene that outgrew its frame)."""
+    m, name = load_model_string(DRIFTING_BOX.format(v=speed), "box")
+    sim = Simulation(m, name=name, keyframe="drift", chunk_size=256)
+    stored = _stored_layouts(monkeypatch, sim, tmp_path / "r.rrd", 2000, make_fail=fail)
+    assert len(stored) == want, stored
+    assert stored[0]["extent"] is not None and not stored[0]["failed"]   # first chunk's
+    if fail:
+        assert "matrix_from_quat" in stored[-1]["failed"]
+    if speed:
+        lo, hi = stored[-1]["extent"]
+        assert hi[0] - lo[0] > 5 * (stored[0]["extent"][1][0] - stored[0]["extent"][0][0])
+    monkeypatch.undo()
+    views = _blueprint(tmp_path / "r.rrd")      # the file's default: the last one stored
+    (view3d,) = [v for v in views.values() if v["class"] == "3D"]
+    assert "EyeControls3D:position" in view3d["props"].get("EyeControls3D", {})
+
+
 def test_entity_tree_mirrors_the_body_tree(tmp_path):
     path, _, keep, sim = _record(tmp_path, "chain", steps=300)
     info = sim.info
@@ -545,7 +598,6 @@ def test_time_series_and_events(tmp_path):
                       ChunkCheck("fake", "d", 1e-12, err, np.zeros(n, int), ["box"], unit="rad")]
             sink.add(c, checks)
             if len(kept) == 1:
-                sink._wait()
                 logs_after_first = n_log
     finally:
         rr.RecordingStream.log = original

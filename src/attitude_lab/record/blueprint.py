@@ -11,9 +11,12 @@ for a torque-free body), controls and sensors where the model has them. A flight
 adds a row of tabs for the estimator and the controller. Only tabs for data the recording
 holds are added. A failed check is drawn red and thick, named ``... FAILED``.
 
-The recorder stores this blueprint when it opens the file, again after the first chunk (the
-run's checks, the scene's extent so far) and at the end (the failed checks, the extent of
-the whole run): the last one is the file's default.
+The recorder stores this blueprint after the first chunk (the run's checks, the scene's
+extent so far; a live viewer gets one when the stream opens) and again at the end only
+where it changed: checks failed (drawn red), or the scene outgrew the first framing
+(:func:`reframe_needed`). A blueprint is ~0.4 MB of the file: storing it once where one
+will do keeps a 100,000-step recording from growing by 1-3 %. The last one stored is the
+file's default.
 
 Quaternions, rates, controls and sensors are drawn straight from the float64 columns of
 ``/raw/mujoco`` (rerun's component mappings: a line-plot visualizer told which component
@@ -127,20 +130,45 @@ def dense_view(info: Any, field: str, title: str, names: list[str],
     return whole_run_view(title, [sc.RAW], {sc.RAW: vis})
 
 
+def framing(lo: Sequence[float], hi: Sequence[float], size: float) -> tuple[np.ndarray, float]:
+    """``(center, radius)`` of a scene inside the box ``lo``..``hi`` (world, metres) holding
+    bodies of about ``size`` metres: what :func:`eye_for_extent` frames."""
+    lo_a, hi_a = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
+    center = 0.5 * (lo_a + hi_a)
+    radius = 0.5 * float(np.linalg.norm(hi_a - lo_a)) + float(size)
+    return center, max(radius, 1e-3)
+
+
+def reframe_needed(old: tuple[np.ndarray, float] | None,
+                   new: tuple[np.ndarray, float] | None) -> bool:
+    """Whether a view framed for ``old`` (``(center, radius)``, or None: no eye) shows the
+    scene ``new`` badly enough to store the layout again: the scene grew by more than 20 %
+    or its centre moved by more than a tenth of the old radius."""
+    if new is None:
+        return False
+    if old is None:
+        return True
+    (c0, r0), (c1, r1) = old, new
+    return r1 > 1.2 * r0 or float(np.linalg.norm(c1 - c0)) > 0.1 * r0
+
+
 def eye_for_extent(lo: Sequence[float], hi: Sequence[float], size: float) -> Any:
     """The 3D view's initial eye for a scene inside the box ``lo``..``hi`` (world, metres)
     holding bodies of about ``size`` metres: looking at the box centre from the front left,
     a little above, far enough that the whole box plus ``size`` fits in the view."""
-    lo_a, hi_a = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
-    center = 0.5 * (lo_a + hi_a)
-    radius = 0.5 * float(np.linalg.norm(hi_a - lo_a)) + float(size)
-    radius = max(radius, 1e-3)
+    center, radius = framing(lo, hi, size)
     direction = np.array([1.0, -1.6, 0.8])
     direction /= np.linalg.norm(direction)
     # rerun's default vertical field of view is ~55 deg: at 2 radii the box fills most of it
     eye = center + 2.0 * radius * direction
     return rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=eye.tolist(),
                              look_target=center.tolist(), eye_up=[0.0, 0.0, 1.0])
+
+
+def scene_size(layout: Layout) -> float:
+    """The size (metres) the 3D view leaves around the scene's extent: three axis lengths of
+    the largest free body."""
+    return 3.0 * max((layout.axis_length(b) for b, _ in layout.free_bodies), default=0.2)
 
 
 def events_view() -> Any:
@@ -195,8 +223,7 @@ def default_blueprint(layout: Layout, checks: list[str] | None = None, *,
     drift = layout.drift if drift is None else drift
     eye = None
     if extent is not None:
-        size = max((layout.axis_length(b) for b, _ in layout.free_bodies), default=0.2)
-        eye = eye_for_extent(extent[0], extent[1], 3.0 * size)
+        eye = eye_for_extent(extent[0], extent[1], scene_size(layout))
     view3d = rrb.Spatial3DView(origin=sc.WORLD, name="3D: MuJoCo's bodies",
                                time_ranges=[UP_TO_CURSOR] if layout.free_bodies else None,
                                eye_controls=eye)

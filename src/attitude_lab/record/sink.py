@@ -4,11 +4,12 @@
 pipeline calls ``add(chunk, checks)`` for every chunk, then ``finish(report)`` or
 ``abort(reason, partial_report)``.
 Every chunk goes out with a handful of ``send_columns`` calls (one per entity), never one
-``log`` call per step. ``add`` copies what it needs out of the chunk (the simulation reuses
-its buffers) and hands it to a worker thread that encodes and sends it while the caller goes
-on; at most one chunk is in flight, so memory stays bounded on long runs (peak RSS ~200 MB
-for 50,000 and for 400,000 steps alike). The layout of the recording is documented in
-:mod:`attitude_lab.record.schema`.
+``log`` call per step. ``add`` packs the chunk (its stored fields into one dense matrix) and
+sends it on the caller's thread: rerun encodes and writes on its own threads, and a worker
+thread of ours (as until December 2026) only contended with the checks for the GIL and the
+two cores (measured: recorded / floor 1.67 / 1.42 with it, 1.42 / 1.35 without). Memory
+stays bounded on long runs: nothing is kept per chunk. The layout of the recording is
+documented in :mod:`attitude_lab.record.schema`.
 
 Cost (``bench/bench_record.py``, 100,000 steps, 2-core machine, December 2026): the goal
 is stated against a floor measured in the same run (the run writing only one Transform3D per
@@ -31,7 +32,6 @@ import datetime as _dt
 import math
 import os
 import uuid
-from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -43,7 +43,13 @@ import attitude_lab as al
 from attitude_lab.checks.report import ChunkCheck, Report
 from attitude_lab.errors import RecordingError
 from attitude_lab.record import schema as sc
-from attitude_lab.record.blueprint import default_blueprint, is_conservation, suite_check_names
+from attitude_lab.record.blueprint import (
+    default_blueprint,
+    framing,
+    is_conservation,
+    reframe_needed,
+    scene_size,
+)
 from attitude_lab.record.columns import (
     fixed_size_lists,
     list_column,
@@ -108,8 +114,6 @@ class RerunSink:
         Also stream to the viewer or proxy at this ``rerun+http://.../proxy`` URL.
     description : str, optional
         Where the stream goes, for the messages of ``finish``/``abort``.
-    background : bool
-        Encode and send on a worker thread (default) or in ``add`` itself.
     flight : FlightSeries, optional
         The series of a flight flown in this run (:attr:`attitude_lab.flight.flight.Flight.
         series`): recorded too, with the estimated attitude as a ghost beside the true body
@@ -119,7 +123,7 @@ class RerunSink:
     def __init__(self, info: Any, run_info: dict[str, Any], *,
                  save: Path | RecordingTarget | None = None,
                  grpc_url: str | None = None, description: str | None = None,
-                 background: bool = True, flight: Any | None = None) -> None:
+                 flight: Any | None = None) -> None:
         if save is None and grpc_url is None:
             raise ValueError("RerunSink needs a file to save to or a viewer URL")
         self.info = info
@@ -131,9 +135,6 @@ class RerunSink:
         self.grpc_url = grpc_url
         self.description = description
         self._closed = False
-        self._pool = ThreadPoolExecutor(1, thread_name_prefix="rerun-sink") if background \
-            else None
-        self._pending: Future | None = None
         self._steps = 0
         self._last_step = -1
         self._last_time = math.nan
@@ -162,7 +163,11 @@ class RerunSink:
             sinks.append(rr.FileSink(str(self.target.partial)))
         if grpc_url is not None:
             sinks.append(rr.GrpcSink(grpc_url))
-        self.rec.set_sinks(*sinks, default_blueprint=default_blueprint(self.layout))
+        # the layout goes into the file once the first chunk says what it holds (checks,
+        # drift, the scene's extent): see _send_blueprint; a live viewer gets one now
+        self._blueprint_sent: tuple[Any, ...] | None = None
+        self.rec.set_sinks(*sinks, default_blueprint=default_blueprint(self.layout)
+                           if grpc_url is not None else None)
         self._log_static()
         self._send_properties(status="running")
         # static data goes through rerun's batcher: write it out now, so that even a run that
@@ -222,12 +227,7 @@ class RerunSink:
     # --- per chunk ----------------------------------------------------------------------------
 
     def add(self, chunk: Any, checks: list[ChunkCheck]) -> None:
-        """Send one chunk: the float64 data, poses, plots and events (see schema).
-
-        The chunk's data is copied here (the only work on the caller's thread); encoding
-        and sending happen on the sink's worker thread while the caller goes on with the
-        next chunk. At most one chunk is in flight; errors surface on the next call.
-        """
+        """Send one chunk: the float64 data, poses, plots and events (see schema)."""
         if self._closed:
             raise RecordingError("recording already closed")
         if len(chunk) == 0:
@@ -235,26 +235,14 @@ class RerunSink:
         packed = self._pack(chunk)
         if self.flight is not None:
             packed.flight = self.flight.copy(chunk)
-        self._wait()
         if self.target is not None:   # DiskFull now, while the file is still whole
             self.target.ensure_room(len(chunk), self.step_bytes, steps=self._steps,
                                     last_step=self._last_step, flush=self.rec.flush)
-        if self._pool is None:
-            self._process(packed, checks)
-        else:
-            self._pending = self._pool.submit(self._process, packed, checks)
-
-    def _wait(self) -> None:
-        """Wait for the chunk in flight (re-raising its error); safe to call again after an
-        interruption."""
-        f = self._pending
-        if f is not None:
-            f.result()
-            self._pending = None
+        self._process(packed, checks)
 
     def _pack(self, chunk: Any) -> Packed:
-        """(caller's thread) the chunk's stored fields copied out of its (reused) buffers,
-        the sparse fields and the row hash (:func:`~attitude_lab.record.packing.pack`)."""
+        """The chunk's stored fields in one dense matrix, the sparse fields and the row hash
+        (:func:`~attitude_lab.record.packing.pack`)."""
         return pack(chunk, self.layout, self._hash)
 
     def _process(self, p: Packed, checks: list[ChunkCheck]) -> None:
@@ -271,6 +259,8 @@ class RerunSink:
         self._send_events(checks, errors, p.step, p.time)
         if self.flight is not None:
             self.flight.send(self.rec, p.flight, p.xpos_all, idx, p.step, p.time)
+        if self._blueprint_sent is None:
+            self._send_blueprint()      # the checks and the scene's extent are known now
 
     def _send_raw(self, p: Packed, idx: list[rr.TimeColumn]) -> None:
         n = len(p)
@@ -372,19 +362,30 @@ class RerunSink:
         logged = [names[i] for i in self._logged]
         self.rec.log(sc.TOLERANCES, rr.SeriesLines(names=logged, widths=[0.75] * len(logged)),
                      static=True)
-        # a blueprint costs ~0.3-1 MB in the file (one Arrow message per view and series):
-        # stored again here only if it changes; finish() stores the final one
-        if names != suite_check_names() or self._drift != self.layout.drift:
-            self._send_blueprint()
+    def _framing(self) -> tuple[np.ndarray, float] | None:
+        extent = self._paths.extent
+        return None if extent is None else framing(*extent, scene_size(self.layout))
 
-    def _send_blueprint(self, failed: tuple[str, ...] = ()) -> None:
+    def _send_blueprint(self, failed: tuple[str, ...] = (), *, if_changed: bool = False
+                        ) -> None:
         """Store the default blueprint for the run's checks, drift, failures and the extent
-        of the scene so far (the last one stored is the file's default)."""
+        of the scene so far (the last one stored is the file's default).
+
+        ``if_changed``: only if it would differ from the one stored (checks failed that it
+        does not draw red, or the scene outgrew its framing, :func:`reframe_needed`). A
+        blueprint is ~0.4 MB of the file and ~15 ms: stored once where once will do."""
+        drift = getattr(self, "_drift", None)
+        frame = self._framing()
+        sent = self._blueprint_sent
+        if if_changed and sent is not None and sent[:3] == (self._check_names, drift,
+                                                            failed) \
+                and not reframe_needed(sent[3], frame):
+            return
         self.rec.send_blueprint(
-            default_blueprint(self.layout, self._check_names,
-                              drift=getattr(self, "_drift", None), failed=failed,
+            default_blueprint(self.layout, self._check_names, drift=drift, failed=failed,
                               extent=self._paths.extent),
             make_active=False, make_default=True)
+        self._blueprint_sent = (self._check_names, drift, failed, frame)
 
     def _send_tolerances(self, p: Packed) -> None:
         """log10 tolerances as lines drawn through each chunk's first and last step."""
@@ -437,6 +438,11 @@ class RerunSink:
         if errors is not None and errors.size:
             with np.errstate(invalid="ignore"):
                 fail = errors > self._tolerance            # (n, k); NaN never fails
+            if not fail.any() and not any(self._fail_state.values()):
+                fail = None                                # the usual case: nothing to say
+        else:
+            fail = None
+        if fail is not None:
             info_over = fail & self._informational
             fail[:, self._informational] = False
             for i in np.flatnonzero(info_over.any(axis=0)):
@@ -513,8 +519,6 @@ class RerunSink:
         """Flush (a dead writer raises, never blocks), disconnect, rename the partial file
         onto the target; a failed writer leaves both as they are."""
         self._closed = True
-        if self._pool is not None:
-            self._pool.shutdown(wait=True)
         try:
             flush_or_fail(self.rec.flush, self.target, str(self.path or self.grpc_url))
         except Exception:
@@ -543,7 +547,6 @@ class RerunSink:
         """Store the final report, close the stream; returns what was written where."""
         if self._closed:
             return None
-        self._wait()
         diverged = report.info.get("diverged")
         if diverged:
             self._event_at_end("CRITICAL", f"simulation diverged: {diverged.get('message', '')}")
@@ -554,8 +557,8 @@ class RerunSink:
                        if not c.passed and not c.informational and c.name != "divergence")
         self._event_at_end("INFO" if report.passed and not objectives else "ERROR",
                            verdict_text(report, failed, objectives))
-        if self._check_names is not None:
-            self._send_blueprint(failed)      # the whole run's extent, failures in red
+        # the whole run's extent and failures in red, where the stored layout lacks them
+        self._send_blueprint(failed, if_changed=True)
         self._send_properties(status="diverged" if diverged else "complete", report=report,
                               reason=diverged.get("message") if diverged else None)
         self._close()
@@ -575,15 +578,9 @@ class RerunSink:
         """
         if self._closed:
             return None
-        try:
-            self._wait()          # the chunk in flight completes: it is in the file
-        except Exception:         # its error must not hide the interruption
-            pass
-        if self._pool is not None:
-            # also a chunk submitted just as the interruption arrived (its future may never
-            # have reached self._pending)
-            self._pool.shutdown(wait=True)
         self._event_at_end("CRITICAL", f"run stopped: {reason}")
+        if self._blueprint_sent is None:
+            self._send_blueprint()        # stopped before its first chunk: a layout anyway
         self._send_properties(status="interrupted", report=partial_report, reason=reason)
         self._close()
         if self._steps == 0:
