@@ -75,6 +75,16 @@ def scalars(values: np.ndarray) -> list[rr.ComponentColumn]:
     return [list_column(rr.Scalars.descriptor_scalars(), None, values)]
 
 
+_TEXT, _LEVEL = rr.TextLog.descriptor_text(), rr.TextLog.descriptor_level()
+
+
+def text_log_columns(text: list[str], level: list[str]) -> list[rr.ComponentColumn]:
+    """``rr.TextLog.columns(text=..., level=...)`` (one entry per row), built directly as
+    two Arrow string arrays (~10x cheaper than converting entry by entry)."""
+    return [rr.ComponentColumn(_TEXT, rr.AnyBatchValue(_TEXT, pa.array(text, pa.utf8()))),
+            rr.ComponentColumn(_LEVEL, rr.AnyBatchValue(_LEVEL, pa.array(level, pa.utf8())))]
+
+
 _TRANSLATION = rr.Transform3D.descriptor_translation()
 _QUATERNION = rr.Transform3D.descriptor_quaternion()
 

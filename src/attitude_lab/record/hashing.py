@@ -26,6 +26,22 @@ def _splitmix64(x: np.ndarray) -> np.ndarray:
 _HASH_KEYS: dict[tuple[int, int], np.ndarray] = {}
 
 
+def _words(a: Any, n: int) -> np.ndarray:
+    """The float64 bit patterns of ``a`` as an (n, words) uint64 array: a view where the
+    rows' words are contiguous (the harness's chunks view MuJoCo's output rows), else a
+    copy."""
+    a = np.asarray(a, dtype=np.float64).reshape(n, -1)
+    if a.strides[-1] != 8:
+        a = np.ascontiguousarray(a)
+    return a.view(np.uint64)
+
+
+def _dot(words: np.ndarray, keys: np.ndarray) -> np.ndarray:
+    """``words @ keys`` mod 2^64, (n, w) x (w,) -> (n,): einsum's loop (~2x NumPy's integer
+    matmul, on strided rows too)."""
+    return np.einsum("ij,j->i", words, keys)
+
+
 def _hash_keys(field_index: int, width: int) -> np.ndarray:
     """Odd uint64 multipliers for one field's ``width`` words (fixed: part of the format)."""
     key = (field_index, width)
@@ -64,9 +80,9 @@ def row_hash(chunk: Any) -> np.ndarray:
         a = np.asarray(getattr(chunk, f), dtype=np.float64)
         if a.size == 0:
             continue
-        words = np.ascontiguousarray(a).reshape(n, -1).view(np.uint64)
+        words = _words(a, n)
         with np.errstate(over="ignore"):
-            h += words @ _hash_keys(i, words.shape[1])
+            h += _dot(words, _hash_keys(i, words.shape[1]))
     return h
 
 
@@ -77,7 +93,8 @@ class HashPlan:
     value as long as every word keeps its key: the keys are laid out here to match the dense
     matrix (:func:`dense_layout`, bodies 1..nbody-1), the world body's xpos/xquat, and the
     other fields whole. Wide products are cheaper (~0.5 ns per word at 74 words, 1-4 ns at
-    1-6 words), and the dense matrix is already contiguous.
+    1-6 words), and the dense matrix is already contiguous. The other fields are hashed where
+    they are (views of MuJoCo's output rows), without a copy.
     """
 
     def __init__(self, info: Any) -> None:
@@ -101,11 +118,9 @@ class HashPlan:
         (n, 7: xpos, xquat) and the chunk's other fields; equal to ``row_hash(chunk)``."""
         n = dense.shape[0]
         with np.errstate(over="ignore"):
-            h = dense.view(np.uint64) @ self.dense
-            h += np.ascontiguousarray(world_pose).view(np.uint64) @ self.world
+            h = _dot(dense.view(np.uint64), self.dense)
+            h += _dot(_words(world_pose, n), self.world)
             for f, k in self.whole.items():
                 if k.size:
-                    words = np.ascontiguousarray(getattr(chunk, f),
-                                                 dtype=np.float64).reshape(n, -1)
-                    h += words.view(np.uint64) @ k
+                    h += _dot(_words(getattr(chunk, f), n), k)
         return h

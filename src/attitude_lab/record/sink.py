@@ -57,6 +57,7 @@ from attitude_lab.record.columns import (
     raw_column,
     row_lists,
     scalars,
+    text_log_columns,
     time_columns,
 )
 from attitude_lab.record.flight import FlightRecorder
@@ -499,9 +500,9 @@ class RerunSink:
         self.rec.send_columns(
             sc.EVENTS,
             indexes=time_columns(step[rows], time[rows]),
-            columns=rr.TextLog.columns(text=[f"step {int(step[r])}: {ev[2]}"
-                                             for r, ev in zip(rows, events, strict=True)],
-                                       level=[ev[1] for ev in events]),
+            columns=text_log_columns([f"step {int(step[r])}: {ev[2]}"
+                                      for r, ev in zip(rows, events, strict=True)],
+                                     [ev[1] for ev in events]),
             strict=True)
 
     # --- the end --------------------------------------------------------------------------------
