@@ -132,12 +132,14 @@ def test_full_disk_behind_the_runs_back_is_one_line_within_seconds(small_disk):
         while time.monotonic() < deadline and (not partial.exists()
                                                or partial.stat().st_size < 3_000_000):
             time.sleep(0.05)
-        with open(d / "filler", "wb") as f:
-            try:
+        try:
+            with open(d / "filler", "wb") as f:
                 while True:
                     f.write(bytes(1 << 16))
-            except OSError:
-                pass
+        except OSError:
+            # full: by the filler, or already by the run itself (a fast run can reach its
+            # guard's reserve before the filler starts; then even its open() fails)
+            pass
         _, err = proc.communicate(timeout=30)     # no hang
     finally:
         if proc.poll() is None:
@@ -146,7 +148,7 @@ def test_full_disk_behind_the_runs_back_is_one_line_within_seconds(small_disk):
     line = _one_line(err)
     assert f"disk full while writing {target}" in line
     assert "ERROR" not in err and "os error 28" not in err     # rerun's own log lines
-    (d / "filler").unlink()
+    (d / "filler").unlink(missing_ok=True)
     if target.exists():          # our guard stopped it in time: a whole file
         assert read_recording(target).properties["has_footer"]
     else:                        # rerun's writer failed: its partial file, named in the line

@@ -371,7 +371,7 @@ def test_blueprint_is_in_the_file(quad):
     """The stored layout plots the float64 MuJoCo columns directly: every selector of the
     quaternion and rate views points at the column holding that series; only the vehicle is
     in them (the camera gimbal has its own tab)."""
-    path, _, _, sim = quad
+    path, report, _, sim = quad
     classes, views = _blueprint_views(path)
     assert {"3D", "TimeSeries", "TextLog"} <= classes
     cols = sc.dense_columns(sim.info)
@@ -389,8 +389,12 @@ def test_blueprint_is_in_the_file(quad):
     lines = [s for s in errors if s[2] == "Plots:log10_errors"]
     names = [nm for _, group in CHECKS for nm in group]
     drifts = [nm for nm in names if nm.endswith("_drift")]
-    assert len(drifts) == 2       # every check but the two drifts is a log10 error line
-    assert len(lines) == 1 and len(lines[0][0]) == len(names) - len(drifts)
+    assert len(drifts) == 2
+    # every check that applies to the run but the two drifts is a log10 error line; the RK4
+    # step checks (n/a under Euler) would be empty legend entries and are left out
+    applies = [c.name for c in report.checks if " — n/a: " not in c.description]
+    assert {"rk4_quat_step", "rk4_qvel_step"}.isdisjoint(applies)
+    assert len(lines) == 1 and lines[0][0] == [nm for nm in applies if nm not in drifts]
     sensors = next(v for t, v in views.items() if t == "sensors")
     a, b = cols["sensordata"]
     assert sorted(int(sel[2:-1]) for _, sel, _, _ in sensors) == list(range(a, b))

@@ -145,6 +145,7 @@ class RerunSink:
         self._fail_events: dict[str, int] = {}
         self._paths = PathWriter()
         self._over_info: set[str] = set()
+        self._tolerance_end: int | None = None   # last step of the tolerance lines sent
         self._check_names: list[str] | None = None
         self._created = _dt.datetime.now(_dt.UTC)
         self.layout = Layout.from_model(
@@ -338,7 +339,9 @@ class RerunSink:
             if cons and self._drift:   # n/a (NaN) for driven bodies: not recorded
                 cols.append(list_column(sc.plots_component("drift"), sc.PLOTS_ARCHETYPE,
                                          errors[:, cons], np.float32))
-            self._send_tolerances(p)
+            if self.grpc_url is not None or self._tolerance_end is None:
+                ends = np.asarray(sorted({0, n - 1}))
+                self._send_tolerances(p.step[ends], p.time[ends])
         if cols:
             self.rec.send_columns(sc.PLOTS_DERIVED, indexes=idx, columns=cols, strict=True)
         return errors
@@ -350,12 +353,15 @@ class RerunSink:
 
     def _first_checks(self, checks: list[ChunkCheck]) -> None:
         """First chunk: remember the checks, name the tolerance lines, decide whether drift
-        is recorded (the conservation checks apply: not NaN), and store the blueprint for
-        these checks and the scene so far."""
+        is recorded (the conservation checks apply: not NaN) and which errors are plotted:
+        every check that applies to this run (a check that is n/a, no items and no value,
+        e.g. the RK4 step under Euler, would be an empty legend entry and a column of NaN in
+        every row)."""
         names = [c.name for c in checks]
         self._check_names = names
         self._conservation = [i for i, c in enumerate(checks) if is_conservation(c.name)]
-        self._logged = [i for i, c in enumerate(checks) if not is_conservation(c.name)]
+        self._logged = [i for i, c in enumerate(checks) if not is_conservation(c.name)
+                        and (c.items or not np.isnan(np.asarray(c.errors)).all())]
         self._drift = any(np.isfinite(np.asarray(checks[i].errors)).any()
                           for i in self._conservation)
         self._tolerance = np.asarray([float(c.tolerance) for c in checks])
@@ -377,25 +383,30 @@ class RerunSink:
         blueprint is ~0.4 MB of the file and ~15 ms: stored once where once will do."""
         drift = getattr(self, "_drift", None)
         frame = self._framing()
+        shown = None if self._check_names is None else [
+            self._check_names[i] for i in sorted(self._logged + self._conservation)]
         sent = self._blueprint_sent
         if if_changed and sent is not None and sent[:3] == (self._check_names, drift,
                                                             failed) \
                 and not reframe_needed(sent[3], frame):
             return
         self.rec.send_blueprint(
-            default_blueprint(self.layout, self._check_names, drift=drift, failed=failed,
+            default_blueprint(self.layout, shown, drift=drift, failed=failed,
                               extent=self._paths.extent),
             make_active=False, make_default=True)
         self._blueprint_sent = (self._check_names, drift, failed, frame)
 
-    def _send_tolerances(self, p: Packed) -> None:
-        """log10 tolerances as lines drawn through each chunk's first and last step."""
-        n = len(p)
+    def _send_tolerances(self, step: np.ndarray, time: np.ndarray) -> None:
+        """log10 tolerances as lines through the given steps: a constant line needs only its
+        ends, so a file gets the first chunk's first and last step and the run's last one
+        (at :meth:`finish`); a live viewer gets each chunk's ends, to draw the line as far
+        as the run has come."""
+        self._tolerance_end = int(step[-1])
         tol = self._tolerance[self._logged]
         with np.errstate(divide="ignore", invalid="ignore"):
             log_t = np.where((tol > 0) & np.isfinite(tol), np.log10(tol), np.nan)
-        ends = np.asarray(sorted({0, n - 1}))
-        idx = time_columns(p.step[ends], p.time[ends])
+        ends = np.arange(len(step))
+        idx = time_columns(step, time)
         self.rec.send_columns(sc.TOLERANCES, indexes=idx,
                               columns=scalars(np.broadcast_to(log_t, (ends.size, log_t.size))),
                               strict=True)
@@ -405,6 +416,11 @@ class RerunSink:
                                   columns=scalars(np.broadcast_to(tol_c, (ends.size,
                                                                           tol_c.size))),
                                   strict=True)
+
+    def _tolerances_to_end(self) -> None:
+        """Draw the tolerance lines to the last step recorded."""
+        if self._check_names is not None and self._tolerance_end != self._last_step:
+            self._send_tolerances(np.asarray([self._last_step]), np.asarray([self._last_time]))
 
     def _send_paths(self, p: Packed, step: np.ndarray, time: np.ndarray) -> None:
         if not self.layout.free_bodies:
@@ -475,14 +491,15 @@ class RerunSink:
                                                     f"not logged as events"))
             for i, c in enumerate(checks):
                 self._fail_state[c.name] = bool(fail[-1, i])
-            self._send_failures(fail, errors, step, time)
+            self._send_failures(fail[:, self._logged], errors[:, self._logged], step, time)
         if events:
             self._send_text(events, step, time)
 
     def _send_failures(self, fail: np.ndarray, errors: np.ndarray, step: np.ndarray,
                        time: np.ndarray) -> None:
         """Red marks on the error plot: log10 of each failing check's error at the steps
-        where it fails (NaN for the checks that do not fail there)."""
+        where it fails (NaN for the checks that do not fail there); the plotted checks'
+        columns, in their order."""
         rows = np.flatnonzero(fail.any(axis=1))
         if not rows.size:
             return                                   # the usual case
@@ -558,6 +575,7 @@ class RerunSink:
                        if not c.passed and not c.informational and c.name != "divergence")
         self._event_at_end("INFO" if report.passed and not objectives else "ERROR",
                            verdict_text(report, failed, objectives))
+        self._tolerances_to_end()
         # the whole run's extent and failures in red, where the stored layout lacks them
         self._send_blueprint(failed, if_changed=True)
         self._send_properties(status="diverged" if diverged else "complete", report=report,
@@ -580,6 +598,7 @@ class RerunSink:
         if self._closed:
             return None
         self._event_at_end("CRITICAL", f"run stopped: {reason}")
+        self._tolerances_to_end()
         if self._blueprint_sent is None:
             self._send_blueprint()        # stopped before its first chunk: a layout anyway
         self._send_properties(status="interrupted", report=partial_report, reason=reason)
