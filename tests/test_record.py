@@ -657,6 +657,31 @@ def test_time_series_and_events(tmp_path):
         "step 420: check fake failed: error 1 rad > tolerance 1e-12 at box")
 
 
+def test_an_informational_check_over_its_reference_is_said_once(tmp_path):
+    """Over its reference in two chunks: one WARN event, at the first step; it never counts
+    as a failure (no red mark)."""
+    sim = _sim("free_body", "spin_intermediate", chunk_size=100)
+    path = tmp_path / "info.rrd"
+    sink = RerunSink(sim.info, {}, save=path)
+    for c in sim.run(1000):
+        n = len(c)
+        drift = np.where(np.isin(c.step, (130, 131, 700)), 0.5, 1e-6)
+        sink.add(c, [ChunkCheck("drifty", "d", 1e-3, drift, np.zeros(n, int), ["box"],
+                                informational=True),
+                     ChunkCheck("fine", "d", 1e-9, np.full(n, 1e-15), np.zeros(n, int),
+                                ["box"])])
+    sink.finish(Report(sim.info.name, 1000, []))
+    temporal = _temporal(path)
+    events = [(st, t[0], lv[0]) for r in temporal["/events"]
+              for st, t, lv in zip(r.column("step").to_pylist(),
+                                   r.column("TextLog:text").to_pylist(),
+                                   r.column("TextLog:level").to_pylist(), strict=True)]
+    said = [e for e in events if "drifty" in e[1]]
+    assert said == [(130, "step 130: drifty (informational) exceeds its reference 0.001: "
+                          "0.5 at step 130", "WARN")]
+    assert sc.FAILURES not in temporal
+
+
 # ----------------------------------------------------------------------------- bad files
 @pytest.fixture(scope="module")
 def good_file(tmp_path_factory):

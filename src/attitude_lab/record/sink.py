@@ -452,26 +452,30 @@ class RerunSink:
                            for r in np.flatnonzero(d > 0)]
                 events += [(int(r), "INFO", f"{label} left ({c.name})")
                            for r in np.flatnonzero(d < 0)]
+        fail = None
         if errors is not None and errors.size:
+            info = self._informational
+            # an informational check over its reference: said once per run (its columns
+            # are compared only until then)
+            watch = info & ~np.asarray([c.name in self._over_info for c in checks])
+            if watch.any():
+                with np.errstate(invalid="ignore"):
+                    info_over = errors[:, watch] > self._tolerance[watch]
+                for j in np.flatnonzero(info_over.any(axis=0)):
+                    i = int(np.flatnonzero(watch)[j])
+                    c = checks[i]
+                    self._over_info.add(c.name)
+                    r = int(np.argmax(info_over[:, j]))
+                    unit = f" {c.unit}" if c.unit else ""
+                    events.append((r, "WARN", f"{c.name} (informational) exceeds its "
+                                              f"reference {c.tolerance:.4g}{unit}: "
+                                              f"{errors[r, i]:.4g}{unit} at step "
+                                              f"{int(step[r])}"))
             with np.errstate(invalid="ignore"):
-                fail = errors > self._tolerance            # (n, k); NaN never fails
+                fail = errors > np.where(info, np.inf, self._tolerance)   # NaN never fails
             if not fail.any() and not any(self._fail_state.values()):
-                fail = None                                # the usual case: nothing to say
-        else:
-            fail = None
+                fail = None                                # the usual case: nothing failed
         if fail is not None:
-            info_over = fail & self._informational
-            fail[:, self._informational] = False
-            for i in np.flatnonzero(info_over.any(axis=0)):
-                c = checks[i]
-                if c.name in self._over_info:
-                    continue                        # said once per run
-                self._over_info.add(c.name)
-                r = int(np.argmax(info_over[:, i]))
-                unit = f" {c.unit}" if c.unit else ""
-                events.append((r, "WARN", f"{c.name} (informational) exceeds its reference "
-                                          f"{c.tolerance:.4g}{unit}: {errors[r, i]:.4g}{unit} "
-                                          f"at step {int(step[r])}"))
             prev = np.asarray([self._fail_state.get(c.name, False) for c in checks])
             starts = fail & ~np.vstack([prev[None], fail[:-1]])
             for r, i in zip(*np.nonzero(starts), strict=True):
