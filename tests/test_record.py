@@ -741,9 +741,10 @@ def test_corrupt_data_fails_its_row_hash(tmp_path, good_file, capsys):
     path, keep = good_file
     data = bytearray(path.read_bytes())
     c = keep.chunks[2]
-    # float64 velocities are incompressible: LZ4 stores them as literals, verbatim
+    # float64 velocities are incompressible: LZ4 stores them as literals, verbatim (from
+    # row 1: row 0's velocity is also stored as the previous chunk's last next state)
     k, at = next((k, i) for k, i in ((k, data.find(c.qvel[k, 3:].tobytes()))
-                                     for k in range(len(c))) if i > 0)
+                                     for k in range(1, len(c))) if i > 0)
     data[at + 3] ^= 0x01                  # flip one bit of an angular velocity
     bad = tmp_path / "flipped.rrd"
     bad.write_bytes(bytes(data))
