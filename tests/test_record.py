@@ -748,7 +748,11 @@ def test_corrupt_data_fails_its_row_hash(tmp_path, good_file, capsys):
     data[at + 3] ^= 0x01                  # flip one bit of an angular velocity
     bad = tmp_path / "flipped.rrd"
     bad.write_bytes(bytes(data))
-    _inspect_error(capsys, bad, "corrupt", f"step {int(c.step[k])} does not match the hash")
+    err = _inspect_error(capsys, bad, "corrupt", "does not match the hash")
+    # the velocity of step s is also step s - 1's next state (rebuilt from it): both rows
+    # fail their hash, and no other row does
+    s = int(c.step[k])
+    assert f"of step {s - 1}, {s} does not match" in err, err
 
 
 def test_corrupt_structure(tmp_path, good_file, capsys):
