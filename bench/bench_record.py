@@ -31,6 +31,8 @@ from pathlib import Path
 #: same run), and no growth of the file size per 1,000 steps.
 TARGET_OVER_FLOOR = 1.3
 CASES = (("free_body", "spin_intermediate"), ("quadrotor", "hover"))
+#: Steps of the short runs that measure the fixed cost (one chunk).
+ONE_CHUNK = 4096
 
 
 def _sim(name: str, keyframe: str):
@@ -123,24 +125,33 @@ def main() -> int:
     ok = True
     with tempfile.TemporaryDirectory() as tmp:
         print(f"{'model':<10} {'steps':>8} {'checked':>9} {'recorded':>9} {'ratio':>6} "
-              f"{'file':>9} {'per 1000 steps':>15} {'floor':>7} {'rec/floor':>9}")
+              f"{'file':>9} {'per 1000 steps':>15} {'floor':>7} {'rec/floor':>9} "
+              f"{'per step':>9} {'fixed':>8}")
         for name, kf in CASES:
             path = Path(tmp) / f"{name}.rrd"
             _run(name, kf, 2000, path)          # warm up imports, caches, rerun threads
-            base, rec, floor = [], [], []
+            base, rec, floor, rec1, floor1 = [], [], [], [], []
             for _ in range(args.repeat):
                 base.append(_run(name, kf, args.steps, None))
                 rec.append(_run(name, kf, args.steps, path))
                 floor.append(_run_floor(name, kf, args.steps, Path(tmp) / "floor.rrd"))
+                rec1.append(_run(name, kf, ONE_CHUNK, Path(tmp) / "one.rrd"))
+                floor1.append(_run_floor(name, kf, ONE_CHUNK, Path(tmp) / "floor1.rrd"))
             b, r, f = min(base), min(rec), min(floor)
+            r1, f1 = min(rec1), min(floor1)
             size = os.path.getsize(path)
             ok &= r / f <= TARGET_OVER_FLOOR
             print(f"{name:<10} {args.steps:>8} {b:>8.3f}s {r:>8.3f}s {r / b:>6.2f} "
                   f"{size / 1e6:>7.1f}MB {size / args.steps * 1000 / 1e3:>11.1f} kB "
-                  f"{f / b:>7.2f} {r / f:>9.2f}")
+                  f"{f / b:>7.2f} {r / f:>9.2f} {(r - r1) / (f - f1):>9.2f} "
+                  f"{(r1 - f1) * 1e3:>6.0f}ms")
     print(f"target: recorded / floor <= {TARGET_OVER_FLOOR} -> {'met' if ok else 'NOT met'} "
           f"(floor: the same run writing only the body transforms and the float64 state, "
           f"see FloorSink)")
+    print(f"per step: the same ratio for the steps after the first {ONE_CHUNK} (runs of "
+          f"{args.steps} minus runs of {ONE_CHUNK} steps); fixed: what a recording costs "
+          f"once more than the floor (a {ONE_CHUNK}-step run of each): mostly the stored "
+          f"layout (built, then serialised by rerun)")
     return 0
 
 
