@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 
 import mujoco
@@ -10,7 +11,7 @@ import pytest
 
 from attitude_lab.errors import ModelError, SimulationDiverged, UsageError
 from attitude_lab.sim.capture import as_frame_sensor_rows
-from attitude_lab.sim.harness import Simulation, copy_chunk
+from attitude_lab.sim.harness import Simulation, chunk_plan, copy_chunk
 from attitude_lab.sim.model_info import INTEGRATORS, extract_model_info
 from attitude_lab.sim.models import list_models, load_model, load_model_string
 from attitude_lab.sim.policies import ConstantPolicy, KeyframePolicy, RandomPolicy
@@ -118,6 +119,34 @@ def test_rollout_and_loop_are_bit_identical(integrator):
     assert sim_b.policy.calls == 300
     for f in ("qpos", "qvel", "ctrl", "sensordata", "xquat", "xmat", "site_xmat"):
         np.testing.assert_array_equal(_concat(a, f), _concat(b, f), err_msg=f)
+
+
+@pytest.mark.parametrize("n", [1, 100, 1023, 2500, 4096, 6000, 100_001])
+def test_a_ramped_plan_covers_the_run_in_chunks_that_fit(n):
+    plan = list(chunk_plan(7, n, 4096, ramp=True))
+    assert plan[0][0] == 7 and sum(k for _, k in plan) == n
+    assert all(a + k == b for (a, k), (b, _) in itertools.pairwise(plan))   # contiguous
+    assert all(1 <= k <= 4096 for _, k in plan)
+    if n >= 1025:      # a small first chunk: the checks start after 512 simulated steps
+        assert plan[0][1] == 512
+    assert list(chunk_plan(7, n, 4096)) == [(s, min(4096, 7 + n - s))
+                                           for s in range(7, 7 + n, 4096)]
+
+
+def test_ramped_chunks_are_the_same_run():
+    """The chunking is not physics: a ramped run is bit-identical to a fixed one."""
+    model, name = load_model("quadrotor")
+    runs = []
+    for ramp in (False, True):
+        sim = Simulation(model, name=name, keyframe="hover", policy=RandomPolicy(3),
+                         chunk_size=256, integrator="rk4", rk4_check_every=7)
+        runs.append([copy_chunk(c) for c in sim.run(3000, ramp=ramp)])
+    assert [len(c) for c in runs[1]][:3] == [64, 128, 256] and len(runs[1]) > len(runs[0])
+    for f in ("step", "qpos", "qvel", "ctrl", "sensordata", "xquat", "site_xmat"):
+        np.testing.assert_array_equal(_concat(runs[0], f), _concat(runs[1], f), err_msg=f)
+    for f in ("subtree_angmom", "energy", "rk4_checked", "rk4_qacc"):
+        a, b = (np.concatenate([getattr(c.truth, f) for c in r]) for r in runs)
+        np.testing.assert_array_equal(a, b, err_msg=f)
 
 
 def test_buffers_are_reused_and_memory_bounded():
@@ -302,7 +331,8 @@ def test_execute_feeds_sinks_and_builds_the_report():
                      progress=lambda done, total: seen.append((done, total)))
     assert report.passed and report.steps == 1000
     assert other.rows == recorder.rows == 1000
-    assert seen[-1] == (1000, 1000) and len(seen) == 4
+    # one progress call per chunk, in the ramped plan execute uses
+    assert seen[-1] == (1000, 1000) and len(seen) == len(list(chunk_plan(0, 1000, 300, True)))
     assert "metrics" not in report.info
     assert report.info["messages"] == ["saved x.rrd"]
     assert recorder.finished is report and other.finished is report and other.aborted is None
@@ -322,11 +352,13 @@ def test_execute_interrupt_aborts_sinks_and_reraises():
     with pytest.raises(KeyboardInterrupt) as ei:
         execute(sim, 10_000, sinks=[other, stopper])
     assert stopper.aborted and other.aborted and "interrupted" in other.aborted
-    assert other.rows == 300 and other.finished is None
+    ends = np.cumsum([k for _, k in chunk_plan(0, 10_000, 100, ramp=True)])
+    j = int(np.argmax(ends >= 300))         # the chunk in whose add() the stopper raised
+    assert other.rows == ends[j] and other.finished is None
     assert ei.value.messages == ["partial data kept", "partial data kept"]
-    # the partial report covers the chunks every sink received: 200 steps (the stopper
-    # raised inside its add() of the third chunk), with the run's settings kept
-    assert other.partial is stopper.partial and other.partial.steps == 200
+    # the partial report covers the chunks every sink received: those before chunk j,
+    # with the run's settings kept
+    assert other.partial is stopper.partial and other.partial.steps == ends[j - 1] > 0
     assert other.partial.info["partial"] is True and "interrupted" in other.partial.info["reason"]
     assert other.partial.info["keyframe"] == "spin_major" and "versions" in other.partial.info
 

@@ -230,7 +230,7 @@ def execute(sim: Any, n_steps: int, *, sinks: Iterable[Any] = (),
     diverged: SimulationDiverged | None = None
     done = 0
     t0 = time.perf_counter()
-    chunks = sim.run(n_steps)
+    chunks = sim.run(n_steps, ramp=True)   # a small first chunk: checks start sooner
 
     def partial(reason: str) -> Report:
         extra = {"partial": True, "reason": reason}

@@ -80,6 +80,35 @@ RANDOM_LINEAR_VELOCITY = 0.5    # m/s, standard deviation per linear dof
 RANDOM_SLIDE_RANGE = 0.1        # m, half-range of random slide positions when unlimited
 
 
+#: A ramped run (:meth:`Simulation.run` with ``ramp=True``) starts with a chunk of this
+#: fraction of the chunk size and doubles it up to the chunk size.
+RAMP_DIVISOR = 8
+#: ... but never with fewer than this many steps.
+RAMP_MIN_STEPS = 64
+
+
+def chunk_plan(start: int, n_steps: int, size: int, ramp: bool = False
+               ) -> Iterator[tuple[int, int]]:
+    """``(first step, steps)`` of each chunk of a run of ``n_steps`` steps from ``start``.
+
+    Chunks of ``size`` steps, the last one shorter. With ``ramp`` (what
+    :func:`attitude_lab.pipeline.execute` uses) the first chunks are smaller, ``size //
+    RAMP_DIVISOR`` doubling up to ``size`` (512, 1024, 2048 for 4096): the simulation of
+    chunk k + 1 overlaps the checks of chunk k, and nothing overlaps the first chunk's
+    simulation, which the checking thread waits for (~8 ms of a 100,000-step free-body
+    run at 4096, ~1 ms at 512). Lazy: any length. The physics does not depend on the
+    chunking (each rollout continues from the exact state).
+    """
+    s, end = start, start + n_steps
+    k = max(RAMP_MIN_STEPS, size // RAMP_DIVISOR) if ramp else size
+    while k < size and end - s > 2 * k:
+        yield s, k
+        s, k = s + k, 2 * k
+    while s < end:
+        yield s, min(size, end - s)
+        s += size
+
+
 def copy_chunk(chunk: Chunk) -> Chunk:
     """A chunk whose arrays own their memory (chunks from :meth:`Simulation.run` are views),
     with its :class:`~attitude_lab.sim.capture.Truth` (if any)."""
@@ -438,8 +467,12 @@ class Simulation:
             f"the {step} steps before it were kept and checked (try a smaller timestep "
             "or another integrator)", step=step, time=t)
 
-    def run(self, n_steps: int) -> Iterator[Chunk]:
+    def run(self, n_steps: int, *, ramp: bool = False) -> Iterator[Chunk]:
         """Simulate ``n_steps`` steps from the current state, yielding :class:`Chunk` s.
+
+        Chunks have ``chunk_size`` steps (the last one fewer); ``ramp=True`` makes the
+        first ones smaller, so that simulating and checking overlap sooner
+        (:func:`chunk_plan`; rollout mode only, where they overlap at all).
 
         Raises
         ------
@@ -452,8 +485,8 @@ class Simulation:
         n_steps = int(n_steps)
         if n_steps < 1:
             raise UsageError(f"number of steps must be positive, got {n_steps}")
-        starts = range(self.step, self.step + n_steps, self.chunk_size)   # lazy: any length
-        end = self.step + n_steps
+        plan = chunk_plan(self.step, n_steps, self.chunk_size,
+                          ramp and self.mode == "rollout")
         state = self.initial_state()
         self._input_vec = self._inputs()
         pending: tuple[_Job, _Buffers, int, int] | None = None
@@ -462,10 +495,12 @@ class Simulation:
         old_handler = mujoco.get_mju_user_warning()
         mujoco.set_mju_user_warning(messages.append)
         try:
-            for i in range(len(starts)):
+            nxt = next(plan, None)
+            while nxt is not None:
+                here, nxt = nxt, next(plan, None)
                 if self.mode == "rollout":
                     if pending is None:
-                        pending = self._start_rollout(starts[i], end, state)
+                        pending = self._start_rollout(*here, state)
                     job, buf, s, n = pending
                     warnings, bad = job.result()
                     pending = None
@@ -473,10 +508,10 @@ class Simulation:
                         # locate the step that warned: replay the chunk step by step
                         # (bit-identical to the rollout)
                         bad = min(self._loop(buf, s, n, None, ctrl_given=True), n - 1)
-                    if bad is None and i + 1 < len(starts):
-                        pending = self._start_rollout(starts[i + 1], end, buf.state[n])
+                    if bad is None and nxt is not None:
+                        pending = self._start_rollout(*nxt, buf.state[n])
                 else:
-                    buf, s, n = self._take(starts[i], end, state)
+                    buf, s, n = self._take(*here, state)
                     done = self._loop(buf, s, n, self.policy)
                     warnings = self._cd.warning.number.copy()
                     bad = self._first_bad(buf, n)
@@ -504,15 +539,15 @@ class Simulation:
                 pending[0].result()   # never leave a thread writing into our buffers
             mujoco.set_mju_user_warning(old_handler)
 
-    def _take(self, start: int, end: int, state: np.ndarray) -> tuple[_Buffers, int, int]:
+    def _take(self, start: int, n: int, state: np.ndarray) -> tuple[_Buffers, int, int]:
         buf = self._ring[self._slot]
         self._slot = (self._slot + 1) % self.n_buffers
         buf.state[0] = state
-        return buf, start, min(self.chunk_size, end - start)
+        return buf, start, n
 
-    def _start_rollout(self, start: int, end: int,
+    def _start_rollout(self, start: int, n: int,
                        state: np.ndarray) -> tuple[_Job, _Buffers, int, int]:
-        buf, s, n = self._take(start, end, state)
+        buf, s, n = self._take(start, n, state)
         self._controls(buf, s, n)
         return _Job(self._rollout_and_scan, buf, n), buf, s, n
 
