@@ -6,6 +6,7 @@ dispositions (:mod:`childproc`), so these pass under ``nohup`` too.
 
 from __future__ import annotations
 
+import itertools
 import json
 import os
 import shutil
@@ -40,6 +41,7 @@ from attitude_lab.settings import (
     RunSettings,
     check_steps,
 )
+from attitude_lab.sim.harness import chunk_plan
 
 ROOT = Path(__file__).resolve().parents[1]
 FREE_BODY = ROOT / "models" / "free_body" / "free_body.xml"
@@ -537,15 +539,17 @@ def test_an_interrupted_recording_keeps_its_metadata_and_agrees(tmp_path, capsys
                             record=RecordSettings(save=path)), sinks=[stop])
     finally:
         signal.signal(signal.SIGINT, old)
-    # every chunk a sink received is in the partial report, and only those
-    assert stop.rows == 3 * 256 == stop.partial.steps
+    # every chunk a sink received is in the partial report, and only those: the first
+    # three chunks of the run's (ramped) plan
+    three = sum(k for _, k in itertools.islice(chunk_plan(0, 10**6, 256, ramp=True), 3))
+    assert stop.rows == three == stop.partial.steps
     samples = {c.name: c.samples for c in stop.partial.checks}
     assert samples["matrix_from_quat"] == samples["quat_propagation"] == stop.rows
     assert samples["euler_zyx_roundtrip"] + samples["euler_zyx_near_lock"] == stop.rows
     js = tmp_path / "stopped.json"
     assert main(["inspect", str(path), "--json", str(js)]) == 0
     out = capsys.readouterr().out
-    assert "free_body: 768 steps, euler, dt = 0.001 s" in out
+    assert f"free_body: {three} steps, euler, dt = 0.001 s" in out
     assert "agrees with the partial report" in out
     info = json.loads(js.read_text())["info"]
     for key in ("integrator", "timestep", "seed", "keyframe", "model", "versions", "partial",

@@ -35,7 +35,7 @@ from attitude_lab.record.reader import read_recording
 from attitude_lab.record.sink import RerunSink
 from attitude_lab.record.target import lock_path, partial_path
 from attitude_lab.sim.capture import Chunk
-from attitude_lab.sim.harness import Simulation, copy_chunk
+from attitude_lab.sim.harness import Simulation, chunk_plan, copy_chunk
 from attitude_lab.sim.models import load_model, load_model_string
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -706,6 +706,8 @@ def test_truncated_file(tmp_path, good_file, capsys):
     for bit."""
     path, keep = good_file
     data = path.read_bytes()
+    ends = set(np.cumsum([len(c) for c in keep.chunks]).tolist())
+    assert ends == set(np.cumsum([k for _, k in chunk_plan(0, 2000, 512, ramp=True)]))
     seen = set()
     for frac in (0.35, 0.5, 0.9, 0.999):
         bad = tmp_path / f"cut{frac}.rrd"
@@ -715,7 +717,7 @@ def test_truncated_file(tmp_path, good_file, capsys):
         steps = sum(len(c) for c in chunks)
         seen.add(steps)
         assert rec.properties["truncated"]["bytes"] == int(len(data) * frac)
-        assert 0 < steps <= 2000 and steps % 512 in (0, 2000 % 512)
+        assert steps in ends                    # whole chunks of the run's plan
         for c, k in zip(chunks, keep.chunks, strict=False):
             assert np.array_equal(c.qpos, k.qpos) and np.array_equal(c.step, k.step)
         status = main(["inspect", str(bad), "--json", str(tmp_path / "cut.json")])
@@ -876,7 +878,8 @@ def test_interrupted_run_leaves_a_readable_recording(tmp_path, sig, code, capsys
     assert rec.properties["status"] == "interrupted" and rec.properties["has_footer"]
     assert "interrupted" in rec.properties["reason"]
     steps = sum(len(c) for c in rec.chunks)
-    assert steps >= 4096 and steps % 4096 == 0            # whole chunks only
+    ends = np.cumsum([k for _, k in chunk_plan(0, steps + 4096, 4096, ramp=True)])
+    assert steps >= 4096 and steps in ends                 # whole chunks only
     assert rec.report is not None and rec.report.steps == steps
     assert main(["inspect", str(path)]) == 0
     out = capsys.readouterr().out

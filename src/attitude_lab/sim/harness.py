@@ -36,8 +36,12 @@ State: rows hold ``mjSTATE_FULLPHYSICS`` (time, qpos, qvel, act, ...). A keyfram
 ``mocap_pos/mocap_quat`` are not part of it; the harness passes them to every step itself.
 
 Buffers: chunks are views into a small ring of preallocated buffers (``n_buffers``, default
-3), so memory is bounded by the chunk size, not the run length. A yielded chunk stays valid
-until ``n_buffers - 1`` further chunks have been requested; :func:`copy_chunk` it to keep it.
+3): of MuJoCo's output rows themselves (the state and sensor rows rollout wrote; only the
+momentum/energy arrays of :class:`~attitude_lab.sim.capture.Truth` are copied), so memory is
+bounded by the chunk size, not the run length. A yielded chunk stays valid until
+``n_buffers - 1`` further chunks have been requested; :func:`copy_chunk` it to keep it.
+:func:`attitude_lab.pipeline.execute` asks for a ramped run (:func:`chunk_plan`): a small
+first chunk, so that the checks start early.
 
 Divergence: MuJoCo's auto-reset is disabled in the simulated copy, so a blow-up shows as
 NaN/Inf instead of a silent reset. The first bad step (non-finite state or a MuJoCo warning)
