@@ -18,7 +18,12 @@ the plain model's, the chunk copy, each check function), and the marginal cost p
 ``attitude-lab run free_body --no-record`` (a 210 s run minus a 10 s run, fresh processes)
 against a bare ``mj_step`` loop, as users run it.
 
-Goal (issue 3): checked free body, 100,000 steps, at most 1.5x the bare loop.
+Goal (issues 3 and 17): the checked free body and the checked quadrotor, 100,000 steps, at
+most 1.5x the bare loop, with every check of the suite on. Measured December 2026 on this
+2-core machine, eight runs over an hour: free body 1.45-1.61 (one outlier at 1.76),
+quadrotor 1.44-1.59; CPU of all threads 2.6-2.9x bare (before issue 17's speed work:
+1.88-1.99 and 2.18-2.24 with 3.2-3.9x). The two threads are nearly balanced (free body
+~2.1 us per step each), so the wall ratio follows the machine's noise.
 Peak memory: a 10,000,000-step checked run (free body, RK4) in a fresh process; its peak RSS
 minus the RSS before simulating must not depend on the run length (compared with a 100x
 shorter run), and all 10,000,000 steps must be simulated and pass.
@@ -143,12 +148,14 @@ def _child_memory(n: int) -> None:
     sim = Simulation(model, name=name, keyframe="spin_intermediate", integrator="rk4")
     execute(sim, 1000)   # warm up: buffers, imports, first chunk
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    start = sim.step
     t0 = time.perf_counter()
     report = execute(sim, n)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    print(json.dumps({"steps": report.steps, "rss_before_kb": before, "rss_peak_kb": after,
-                      "wall_s": wall, "passed": report.passed}))
+    # the steps of this run (report.steps counts from step 0, the warm-up's included)
+    print(json.dumps({"steps": sim.step - start, "rss_before_kb": before,
+                      "rss_peak_kb": after, "wall_s": wall, "passed": report.passed}))
 
 
 def memory(n: int) -> dict:
@@ -163,7 +170,7 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--long-steps", type=int, default=10_000_000)
     ap.add_argument("--strict", action="store_true",
-                    help="exit 1 when the free-body ratio is above the target")
+                    help="exit 1 when a checked/bare ratio is above the target")
     ap.add_argument("--child-memory", type=int, default=0, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child_memory:
@@ -191,8 +198,7 @@ def main() -> int:
         passed = all(r[2] for r in runs)
         tf = min(checked(model, name, key, n, feedback=True)[0] for _ in range(args.repeat))
         ratio = tc / tb
-        if name == "free_body":
-            ok = ratio <= TARGET_RATIO
+        ok = ok and ratio <= TARGET_RATIO
         print(f"{name:<10} {tb:>7.3f}s {tc:>7.3f}s {ratio:>6.2f} {cc / cb:>9.2f} "
               f"{n / tb:>10,.0f} {n / tc:>10,.0f} {n / tf:>10,.0f}  "
               f"{'passed' if passed else 'FAILED'}")
@@ -222,7 +228,8 @@ def main() -> int:
     print("ratio: wall time checked / bare (the goal); cpu ratio: CPU time of all threads, "
           "i.e. the work done (the simulation thread overlaps the checks only when a second "
           "core is free)")
-    print(f"target: checked free body <= {TARGET_RATIO}x bare -> {'met' if ok else 'NOT met'}")
+    print(f"target: checked free body and quadrotor <= {TARGET_RATIO}x bare -> "
+          f"{'met' if ok else 'NOT met'}")
 
     if args.long_steps:
         short = memory(max(args.long_steps // 100, 10_000))
