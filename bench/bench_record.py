@@ -14,9 +14,10 @@ keeps both cores busy (simulation thread + checking thread), so every CPU second
 recorder spends shows in wall time. Column ``floor`` is the same run with
 :class:`FloorSink`, which writes only what the issue cannot do without (one Transform3D per
 body per step, the float64 state) straight to rerun: rerun's own cost for that data.
-Measured here, December 2026: ratio ~1.8-2.0 for both models (was 2.3-2.7 before recording
-format 2), 283 / 549 kB per 1,000 steps (was 547 / 957), floor 1.39 / 1.45 — the 25 %
-target is NOT met, and cannot be with rerun 0.41 on this 2-core machine.
+Measured here, December 2026 (three runs): recorded / floor 1.41-1.46 (free body) and
+1.33-1.36 (quadrotor), per step 1.30-1.36 and 1.26-1.30, fixed 36 / 50 ms (the stored
+layout, ~30 ms of it); 284 / 537 kB per 1,000 steps (283 / 549 before issue 17's checks
+added their error plots). The goal is NOT met at 100,000 steps.
 """
 
 from __future__ import annotations

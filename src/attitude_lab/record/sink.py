@@ -14,13 +14,16 @@ documented in :mod:`attitude_lab.record.schema`.
 Cost (``bench/bench_record.py``, 100,000 steps, 2-core machine, December 2026): the goal
 is stated against a floor measured in the same run (the run writing only one Transform3D per
 body and the float64 state straight to rerun): recorded / floor at most 1.3. Measured
-1.55 (free body) and 1.43-1.47 (quadrotor): NOT met (issue 14 is open on it). Nearly all of
-rerun's share is its file sink's encoder (Arrow IPC, LZ4, write; one thread); handing rerun
-the chunks is nearly free. Storing the layout again at the end of the run (the whole run's
-camera, failed checks in red) is a fixed ~50 ms. Format 2 keeps plots from repeating the
-MuJoCo data (the blueprint maps them onto ``MujocoState:dense``), does not store xmat and
-the site poses (the reader rebuilds and hash-checks them), and uses one wide float64 column:
-~289 / 543 kB per 1,000 steps.
+1.41-1.46 (free body) and 1.33-1.36 (quadrotor): NOT met (issue 14 is open on it). Per
+step (a 100,000-step run minus a one-chunk run) it is 1.30-1.36 and 1.26-1.30; the rest is a
+fixed ~36 / ~50 ms, nearly all of it the one stored layout (built ~10 ms, serialised by
+rerun ~20 ms, however many views the model needs). The work of a chunk is on the caller's
+thread (the checking thread): packing the stored fields and the row hash, the plots, the
+events; rerun's file encoder (Arrow IPC, LZ4) runs on its own thread, on the core the
+simulation shares. Format 2 keeps plots from repeating the MuJoCo data (the blueprint maps
+them onto ``MujocoState:dense``), does not store xmat and the site poses (the reader
+rebuilds and hash-checks them), and uses one wide float64 column: ~284 / 537 kB per 1,000
+steps (the layout stored once: ~280 / 536 kB on a 300,000-step run).
 
 Quaternions: the project's (w, x, y, z) become rerun's (x, y, z, w) only in this layer
 (``record/``), with :func:`attitude_lab.quat_wxyz_to_xyzw`.
