@@ -20,10 +20,10 @@ against a bare ``mj_step`` loop, as users run it.
 
 Goal (issues 3 and 17): the checked free body and the checked quadrotor, 100,000 steps, at
 most 1.5x the bare loop, with every check of the suite on. Measured December 2026 on this
-2-core machine, eight runs over an hour: free body 1.45-1.61 (one outlier at 1.76),
-quadrotor 1.44-1.59; CPU of all threads 2.6-2.9x bare (before issue 17's speed work:
-1.88-1.99 and 2.18-2.24 with 3.2-3.9x). The two threads are nearly balanced (free body
-~2.1 us per step each), so the wall ratio follows the machine's noise.
+2-core machine: free body 1.44-1.48 and quadrotor 1.44-1.53 in six quiet runs, up to 1.61
+(once 1.76) and 1.59 in noisy periods; CPU of all threads 2.6-2.8x bare (before issue 17's
+speed work: 1.88-1.99 and 2.18-2.24, with 3.2-3.9x). The two threads are nearly balanced
+(free body ~2.1 us per step each), so the wall ratio follows the machine's noise.
 Peak memory: a 10,000,000-step checked run (free body, RK4) in a fresh process; its peak RSS
 minus the RSS before simulating must not depend on the run length (compared with a 100x
 shorter run), and all 10,000,000 steps must be simulated and pass.
