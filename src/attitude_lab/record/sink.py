@@ -372,6 +372,7 @@ class RerunSink:
         logged = [names[i] for i in self._logged]
         self.rec.log(sc.TOLERANCES, rr.SeriesLines(names=logged, widths=[0.75] * len(logged)),
                      static=True)
+
     def _framing(self) -> tuple[np.ndarray, float] | None:
         extent = self._paths.extent
         return None if extent is None else framing(*extent, scene_size(self.layout))
