@@ -122,6 +122,28 @@ class Report:
         raise KeyError(f"no check named {name!r}; have {[c.name for c in self.checks]}")
 
 
+def worst_per_step(err: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(n, items) errors -> per-step worst error and item index (NaN/-1 where none apply:
+    a NaN entry is an item the check does not apply to at that step)."""
+    n = err.shape[0]
+    if err.shape[1] == 0:
+        return np.full(n, np.nan), np.full(n, -1, dtype=np.int64)
+    if err.shape[1] == 1:
+        worst = err[:, 0].copy()
+        return worst, np.where(np.isnan(worst), -1, 0).astype(np.int64)
+    if not np.isnan(err).any():
+        idx = np.argmax(err, axis=1)
+        return np.take_along_axis(err, idx[:, None], axis=1)[:, 0], idx.astype(np.int64)
+    valid = ~np.isnan(err)
+    filled = np.where(valid, err, -np.inf)
+    idx = np.argmax(filled, axis=1)
+    worst = filled[np.arange(n), idx]
+    any_valid = valid.any(axis=1)
+    worst = np.where(any_valid, worst, np.nan)
+    idx = np.where(any_valid, idx, -1)
+    return worst, idx.astype(np.int64)
+
+
 _FLOAT_FIELDS = {"max_error", "rms_error", "tolerance", "time"}
 
 

@@ -46,7 +46,7 @@ import numpy as np
 import attitude_lab as al
 from attitude_lab.checks import rk4, truth
 from attitude_lab.checks.kinematics import forward_kinematics, site_errors
-from attitude_lab.checks.report import ChunkCheck
+from attitude_lab.checks.report import ChunkCheck, worst_per_step
 from attitude_lab.checks.tolerances import (
     DRIFT_FIRST_ORDER_TOL,
     GIMBAL_NEAR_RAD,
@@ -81,30 +81,9 @@ def _norm3(v: np.ndarray) -> np.ndarray:
     return np.sqrt(np.einsum("...i,...i->...", v, v))
 
 
-def _worst(err: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(n, items) errors -> per-step worst error and item index (NaN/-1 where none apply)."""
-    n = err.shape[0]
-    if err.shape[1] == 0:
-        return np.full(n, np.nan), np.full(n, -1, dtype=np.int64)
-    if err.shape[1] == 1:
-        worst = err[:, 0].copy()
-        return worst, np.where(np.isnan(worst), -1, 0).astype(np.int64)
-    if not np.isnan(err).any():
-        idx = np.argmax(err, axis=1)
-        return np.take_along_axis(err, idx[:, None], axis=1)[:, 0], idx.astype(np.int64)
-    valid = ~np.isnan(err)
-    filled = np.where(valid, err, -np.inf)
-    idx = np.argmax(filled, axis=1)
-    worst = filled[np.arange(n), idx]
-    any_valid = valid.any(axis=1)
-    worst = np.where(any_valid, worst, np.nan)
-    idx = np.where(any_valid, idx, -1)
-    return worst, idx.astype(np.int64)
-
-
 def _result(name: str, description: str, tol: float, err: np.ndarray, items: list[str],
             unit: str = "", **kw: Any) -> ChunkCheck:
-    worst, idx = _worst(np.asarray(err, dtype=np.float64).reshape(err.shape[0], -1))
+    worst, idx = worst_per_step(np.asarray(err, dtype=np.float64).reshape(err.shape[0], -1))
     return ChunkCheck(name=name, description=description, tolerance=tol, errors=worst,
                       worst_item=idx, items=items, unit=unit, **kw)
 

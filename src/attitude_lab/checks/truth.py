@@ -35,7 +35,7 @@ from __future__ import annotations
 import numpy as np
 
 import attitude_lab as al
-from attitude_lab.checks.report import ChunkCheck
+from attitude_lab.checks.report import ChunkCheck, worst_per_step
 from attitude_lab.checks.tolerances import tolerance
 from attitude_lab.sim.capture import JOINT_BALL, JOINT_FREE, Chunk, ModelInfo
 
@@ -104,9 +104,8 @@ def body_dynamics(info: ModelInfo, chunk: Chunk) -> dict[str, np.ndarray]:
     # iquat is the identity (principal axes along the body axes, as MuJoCo usually compiles
     # them) the product is xquat itself, to the bit (up to the sign of a zero): skipped.
     iquat = info.body_iquat[1:]
-    q_world_inertial = xquat if np.array_equal(iquat, np.broadcast_to(
-        IDENTITY_QUAT, iquat.shape)) else al.quat_multiply(
-            xquat, np.broadcast_to(iquat, (n, B, 4)))
+    q_world_inertial = xquat if np.array_equal(iquat, al.quat_identity(B)) else \
+        al.quat_multiply(xquat, np.broadcast_to(iquat, (n, B, 4)))
     R = al.matrix_from_quat(q_world_inertial)
     r = _components(R.reshape(n, B, 9))                          # r[3 i + j] = R[i, j]
     # c_b = xpos + R_world_body ipos = xpos + R_world_inertial (R_body_inertialᵀ ipos): the
@@ -126,8 +125,6 @@ def body_dynamics(info: ModelInfo, chunk: Chunk) -> dict[str, np.ndarray]:
     vcom = _components(truth.body_linvel[:, 1:]) + _cross(omega, offset)
     return {"com": com, "vcom": vcom, "omega": omega, "spin": spin, "rot_energy": rot_energy}
 
-
-IDENTITY_QUAT = np.array([1.0, 0.0, 0.0, 0.0])
 
 #: Scales below this are made of subnormal numbers (a spring RK4 damps to 1e-160 m squares
 #: to 1e-320 J): no relative accuracy is left there, so errors are taken relative to it.
@@ -254,20 +251,6 @@ def worst_result(name: str, desc: str, tol: float, err: np.ndarray, items: list[
                  unit: str = "", counted: dict[str, int] | None = None) -> ChunkCheck:
     """A :class:`ChunkCheck` of the per-step worst of ``err`` (n, items); NaN entries do not
     apply (a row of NaN: the check did not run at that step)."""
-    n = err.shape[0]
-    nan = np.isnan(err)
-    if err.shape[1] and not nan.any():            # the usual case: every item applies
-        idx = np.argmax(err, axis=1)
-        worst = np.take_along_axis(err, idx[:, None], axis=1)[:, 0]
-        idx = idx.astype(np.int64)
-    else:
-        worst = np.full(n, np.nan)
-        idx = np.full(n, -1, dtype=np.int64)
-        ok = ~nan.all(axis=1) if err.shape[1] else np.zeros(n, dtype=bool)
-        if ok.any():
-            e = np.where(nan[ok], -np.inf, err[ok])
-            i = np.argmax(e, axis=1)
-            worst[ok] = e[np.arange(e.shape[0]), i]
-            idx[ok] = i
+    worst, idx = worst_per_step(err)
     return ChunkCheck(name=name, description=desc, tolerance=tol, errors=worst,
                       worst_item=idx, items=items, unit=unit, counted=dict(counted or {}))
