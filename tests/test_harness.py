@@ -149,6 +149,63 @@ def test_ramped_chunks_are_the_same_run():
         np.testing.assert_array_equal(a, b, err_msg=f)
 
 
+CONSTRAINED_XML = """
+<mujoco model="constrained">
+  <option timestep="0.002"/>
+  <worldbody>
+    <geom type="plane" size="2 2 0.1"/>
+    <body name="box" pos="0 0 0.12" euler="20 30 10">
+      <freejoint/>
+      <geom type="box" size="0.1 0.07 0.05" mass="1"/>
+    </body>
+    <body name="arm" pos="0.6 0 0.5">
+      <joint name="hinge" type="hinge" axis="0 1 0" range="-20 20" limited="true"/>
+      <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.02" mass="0.5"/>
+      <body name="link" pos="0.3 0 0">
+        <joint name="ball" type="ball"/>
+        <geom type="capsule" fromto="0 0 0 0 0 -0.2" size="0.02" mass="0.2"/>
+      </body>
+    </body>
+    <body name="tethered" pos="0.6 0.5 0.5">
+      <freejoint/>
+      <geom type="sphere" size="0.04" mass="0.3" contype="0" conaffinity="0"/>
+    </body>
+  </worldbody>
+  <equality>
+    <connect body1="tethered" body2="world" anchor="0 0 0.2"/>
+  </equality>
+  <actuator><motor joint="hinge" ctrlrange="-1 1"/></actuator>
+</mujoco>
+"""
+
+
+@pytest.mark.parametrize("integrator", ["euler", "implicitfast", "rk4"])
+def test_the_solver_warm_start_carries_across_chunks(integrator):
+    """With contacts, joint limits and an equality, the chunked run is MuJoCo's own mj_step
+    loop, bit for bit: every chunk starts from the constraint solver's warm start where the
+    last one left it (rollout would start each chunk from zero, and the trajectory would
+    leave MuJoCo's at the first chunk boundary, by ~1e-11 within a few hundred steps)."""
+    model, name = load_model_string(CONSTRAINED_XML, "constrained")
+    n = 700
+    for feedback in (False, True):
+        pol = RandomPolicy(5)
+        sim = Simulation(model, name=name, policy=Feedback(pol) if feedback else pol,
+                         chunk_size=128, integrator=integrator)
+        m = sim.model
+        d = mujoco.MjData(m)
+        mujoco.mj_setState(m, d, sim.initial_state(), mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        chunks = [copy_chunk(c) for c in sim.run(n, ramp=True)]
+        assert len(chunks) > 5
+        qpos, ctrl = _concat(chunks, "qpos_next"), _concat(chunks, "ctrl")
+        ncon = 0
+        for k in range(n):
+            d.ctrl[:] = ctrl[k]
+            mujoco.mj_step(m, d)
+            ncon = max(ncon, d.nefc)
+            np.testing.assert_array_equal(qpos[k], d.qpos, err_msg=f"step {k}")
+        assert ncon > 0          # the constraints were active: the warm start mattered
+
+
 def test_buffers_are_reused_and_memory_bounded():
     model, name = load_model("free_body")
     sim = Simulation(model, name=name, keyframe="spin_major", chunk_size=100, n_buffers=3)

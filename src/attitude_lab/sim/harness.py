@@ -101,7 +101,9 @@ def chunk_plan(start: int, n_steps: int, size: int, ramp: bool = False
     chunk k + 1 overlaps the checks of chunk k, and nothing overlaps the first chunk's
     simulation, which the checking thread waits for (~8 ms of a 100,000-step free-body
     run at 4096, ~1 ms at 512). Lazy: any length. The physics does not depend on the
-    chunking (each rollout continues from the exact state).
+    chunking: each rollout continues from the exact state and from the constraint
+    solver's warm start, so a chunked run is MuJoCo's own ``mj_step`` loop, bit for bit,
+    with contacts, limits and equalities too.
     """
     s, end = start, start + n_steps
     k = max(RAMP_MIN_STEPS, size // RAMP_DIVISOR) if ramp else size
@@ -169,6 +171,8 @@ class _Buffers:
         ncontrol = mujoco.mj_stateSize(model, _CONTROL_SPEC)
         self.control = self.ctrl if ncontrol == model.nu else np.zeros((c, ncontrol))
         self.step = np.empty(c, dtype=np.int64)
+        # the constraint solver's warm start (qacc_warmstart) before the chunk's first step
+        self.warmstart = np.zeros(nv)
         # MuJoCo's own answers (Truth): body 0 has no sensors (NaN momentum, zero velocity)
         self.subtree_angmom = np.full((c, nb, 3), np.nan)
         self.body_linvel, self.body_angvel = np.zeros((c, nb, 3)), np.zeros((c, nb, 3))
@@ -349,9 +353,14 @@ class Simulation:
         cm, cd = self._cm, self._cd
         cd.warning.number[:] = 0
         control = buf.control[None, :n] if buf.control.shape[1] else None
+        # the warm start goes on from the last chunk, as in one mj_step loop: without it,
+        # rollout starts every chunk from zero, and a model with contacts, limits or
+        # equalities leaves MuJoCo's own trajectory at the first chunk boundary (1e-11 in
+        # qpos within a few hundred steps, growing), which would then depend on the chunking
         mj_rollout.rollout(
             cm, cd, buf.state[0], control, control_spec=_CONTROL_SPEC, nstep=n,
-            state=buf.state[None, 1:n + 1], sensordata=buf.sens[None, :n])
+            initial_warmstart=buf.warmstart[None], state=buf.state[None, 1:n + 1],
+            sensordata=buf.sens[None, :n])
         return cd.warning.number.copy()
 
     def _loop(self, buf: _Buffers, start: int, n: int, policy: Any,
@@ -361,6 +370,7 @@ class Simulation:
         cm, cd = self._cm, self._cd
         mujoco.mj_setState(cm, cd, buf.state[0], _STATE_SPEC)
         mujoco.mj_setState(cm, cd, self._input_vec, _INPUT_SPEC)
+        cd.qacc_warmstart[:] = buf.warmstart     # a replay of a rollout starts where it did
         cd.warning.number[:] = 0
         nus = self._nus
         qpos, qvel = cd.qpos, cd.qvel
@@ -547,6 +557,9 @@ class Simulation:
         buf = self._ring[self._slot]
         self._slot = (self._slot + 1) % self.n_buffers
         buf.state[0] = state
+        # the previous chunk (rollout or loop) has finished: its last step left the warm
+        # start of this chunk's first step in the capture data
+        buf.warmstart[:] = self._cd.qacc_warmstart
         return buf, start, n
 
     def _start_rollout(self, start: int, n: int,
