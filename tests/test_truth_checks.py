@@ -308,6 +308,17 @@ def test_rows_with_active_constraints_are_counted_not_compared():
     assert c.passed and c.samples > 0
     assert c.counted["rk4_steps_constrained"] > 0
     assert c.samples + c.counted["rk4_steps_constrained"] == 1500
+    # the summary says why those steps were not compared (a run whose every checked step
+    # is constrained would otherwise read "RK4 step check on 0 steps" and nothing more)
+    from rich.console import Console
+
+    from attitude_lab.cli.summary import print_report
+    con = Console(record=True, width=400)
+    print_report(report, con)
+    text = con.export_text()
+    n_con = c.counted["rk4_steps_constrained"]
+    assert f"RK4 step check on {c.samples} steps" in text
+    assert f"{n_con} more with active contacts, limits or equalities, not compared" in text
 
 
 def test_a_translating_vehicle_is_not_a_momentum_failure():

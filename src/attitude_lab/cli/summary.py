@@ -151,9 +151,13 @@ def print_report(report: Report, console: Console | None = None, *,
         facts.append(f"|ΔE|/E {_num(info['kinetic_energy_drift'])}")
     if info.get("rk4_steps_checked") is not None and info.get("rk4_check_every"):
         every = int(info["rk4_check_every"])
+        con = int(info.get("rk4_steps_constrained") or 0)
         facts.append(f"RK4 step check on {info['rk4_steps_checked']} steps ("
                      + ("every step" if every == 1 else f"every {every}th step; --every-step "
-                        "for all") + ")")
+                        "for all")
+                     + (f"; {con} more with active contacts, limits or equalities, not "
+                        "compared: their stage accelerations depend on the solver's warm "
+                        "start" if con else "") + ")")
     if facts:
         console.print(", ".join(facts))
     metrics = info.get("metrics")
