@@ -35,7 +35,7 @@ TRUTH = ("subtree_angmom", "kinetic_energy", "potential_energy")
 
 # A tumbling 3-link ball chain under gravity with offset, rotated inertias, plus a free box
 # with a spring-loaded, damped, actuated hinge: what the issue's 9e-4 RK4 mismatch was
-# measured on. No contacts (rows with active constraints are counted apart, see the last test).
+# measured on. No contacts (for rows with active constraints see GROUNDED below).
 CHAIN = """<mujoco model="ball_chain"><option timestep="0.002" integrator="RK4"/>
 <default><geom contype="0" conaffinity="0"/></default>
 <worldbody>
@@ -300,25 +300,88 @@ def test_every_step_on_the_command_line(tmp_path):
     assert code == 0 and info["rk4_check_every"] == 1 and info["rk4_steps_checked"] == 50
 
 
-def test_rows_with_active_constraints_are_counted_not_compared():
+def test_rows_with_active_constraints_are_compared():
     """A limited ball joint at its limit: the stage accelerations depend on the solver's warm
-    start, which no capture holds; those rows are counted apart."""
+    start; the stages start from the one the step started from, so those rows are compared
+    like the others (and pass), and the report says how many had active constraints."""
     report = _report(_sim(str(MODELS / "extrinsic_radians_ball.xml"), "rk4", seed=11), 1500)
-    c = report.check("rk4_quat_step")
-    assert c.passed and c.samples > 0
-    assert c.counted["rk4_steps_constrained"] > 0
-    assert c.samples + c.counted["rk4_steps_constrained"] == 1500
-    # the summary says why those steps were not compared (a run whose every checked step
-    # is constrained would otherwise read "RK4 step check on 0 steps" and nothing more)
+    for name in ("rk4_quat_step", "rk4_qvel_step"):
+        c = report.check(name)
+        assert c.passed and c.samples == 1500, (name, c.max_error)
+    counted = report.check("rk4_quat_step").counted
+    n_con = counted["rk4_steps_constrained"]
+    assert 0 < n_con < 1500 and counted["rk4_steps_checked"] == 1500
     from rich.console import Console
 
     from attitude_lab.cli.summary import print_report
     con = Console(record=True, width=400)
     print_report(report, con)
     text = con.export_text()
-    n_con = c.counted["rk4_steps_constrained"]
-    assert f"RK4 step check on {c.samples} steps" in text
-    assert f"{n_con} more with active contacts, limits or equalities, not compared" in text
+    assert (f"RK4 step check on 1500 steps (every step; {n_con} of them with active "
+            f"contacts, limits or equalities)") in text
+
+
+# A box resting on the ground (contacts from the first steps to the end), a limited hinge
+# driven into its stops, and a ball pendulum held by a connect equality: every stage of
+# every step has active constraints.
+GROUNDED = """<mujoco model="grounded"><option timestep="0.002" integrator="RK4"/>
+<worldbody>
+  <geom type="plane" size="3 3 0.1"/>
+  <body name="box" pos="0 0 0.051" euler="0 0 30"><freejoint/>
+    <geom type="box" size="0.2 0.1 0.05"/></body>
+  <body name="arm" pos="1 0 0.5"><joint name="hinge" axis="0 1 0" range="-15 15"/>
+    <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.02" contype="0" conaffinity="0"/>
+    <body name="bob" pos="0.3 0 0"><joint name="ball" type="ball"/>
+      <geom type="sphere" size="0.03" pos="0 0 -0.2" contype="0" conaffinity="0"/></body>
+  </body>
+  <body name="held" pos="-1 0 0.5"><freejoint/>
+    <geom type="box" size="0.05 0.08 0.1" contype="0" conaffinity="0"/></body>
+</worldbody>
+<equality><connect body1="held" body2="world" anchor="0 0 0.1"/></equality>
+<actuator><motor joint="hinge" gear="2"/></actuator></mujoco>"""
+
+
+def _grounded(every=1, chunk_size=256):
+    m, name = load_model_string(GROUNDED, "grounded")
+    return Simulation(m, name=name, policy=RandomPolicy(4), chunk_size=chunk_size,
+                      rk4_check_every=every)
+
+
+@pytest.mark.parametrize("every", [1, 7, 100])
+def test_the_rk4_step_is_checked_on_a_model_that_touches_the_ground(every):
+    """Until December 2026 rows with active constraints were counted and not compared: on a
+    model that rests on the ground (MuJoCo's humanoid, car, cards, balloons) the RK4 check
+    compared no step at all. With the step's own warm start it compares every checked step
+    (segmented rollouts in rollout mode; every 7th step crosses the chunk boundaries)."""
+    report = _report(_grounded(every), 1200)
+    n = -(-1200 // every)
+    for name in ("rk4_quat_step", "rk4_qvel_step"):
+        c = report.check(name)
+        assert c.passed and c.samples == n, (name, c.max_error, c.samples)
+        assert c.max_error < 1e-13, (name, c.max_error)
+    assert report.check("rk4_quat_step").counted["rk4_steps_constrained"] == n
+
+
+def test_without_the_step_s_warm_start_the_grounded_rk4_step_is_off(monkeypatch):
+    """The warm start is what makes constrained rows comparable: the same stages evaluated
+    from the evaluator's own (stale) warm start miss MuJoCo's step by the solver's
+    tolerance, orders of magnitude over the rounding of the warm-started ones."""
+    from attitude_lab.sim import rk4_stages
+
+    real = rk4_stages.RK4Stages.evaluate
+
+    def stale(self, *a, warmstart=None, **kw):
+        return real(self, *a, **kw)
+    monkeypatch.setattr(rk4_stages.RK4Stages, "evaluate", stale)
+    report = _report(_grounded(), 600)
+    assert report.check("rk4_qvel_step").max_error > 1e-11
+
+
+def test_a_quaternion_mistake_is_caught_on_a_grounded_model(monkeypatch):
+    monkeypatch.setattr(al, "quat_integrate", _missing_half)
+    report = _report(_grounded(), 100)
+    c = report.check("rk4_quat_step")
+    assert not c.passed and c.max_error > 1e-6, c.max_error
 
 
 def test_a_translating_vehicle_is_not_a_momentum_failure():

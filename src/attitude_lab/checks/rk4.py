@@ -18,12 +18,15 @@ sign: the update defines it) and next ``qvel``:
 =================  ===============================================================
 
 Steps that were not checked are NaN (not counted). The counts ``rk4_steps_checked`` (rows
-compared) and ``rk4_steps_constrained`` (rows whose stages had active contacts, limits or
-equalities: their accelerations depend on the constraint solver's warm start, which the
-capture does not hold — 6e-9 rad/s off in qvel with another warm start, 2e-13 with MuJoCo's
-— so they are counted, not compared) go into the report. n/a: not an RK4 run (``quat_propagation``
-checks the exponential update of the other integrators exactly), or a chunk read back from
-a recording (the stages are not stored).
+compared) and ``rk4_steps_constrained`` (how many of them had active contacts, limits or
+equalities in a stage) go into the report. Constrained rows are compared like the others:
+their stage accelerations depend on the constraint solver's warm start, and the harness
+keeps the one each checked step started from (:mod:`attitude_lab.sim.rk4_stages`), so a
+body resting on the ground, a car on its wheels or a limited joint is checked too (from
+another warm start the car's predicted qvel was 8.7e-10 off, and its quaternion 1.7e-12:
+over the tolerance). n/a: not an RK4 run (``quat_propagation`` checks the exponential update
+of the other integrators exactly), or a chunk read back from a recording (the stages are not
+stored).
 """
 
 from __future__ import annotations
@@ -102,10 +105,10 @@ def check_rk4_step(info: ModelInfo, chunk: Chunk, tol: dict | None = None,
                    "only)", tol)
     if context is not None:
         context["rk4_check_every"] = int(truth.rk4_every)
-    # rows with active constraints: the stage accelerations depend on the solver's warm
-    # start, which no capture holds; counted, not compared
+    # rows with active constraints are compared too (their stages start from the step's own
+    # warm start); how many there were is reported
     con = truth.rk4_checked & truth.rk4_constrained
-    rows = np.flatnonzero(truth.rk4_checked & ~truth.rk4_constrained)
+    rows = np.flatnonzero(truth.rk4_checked)
     counted = {"rk4_steps_checked": int(rows.size),
                "rk4_steps_constrained": int(con.sum())}
     h = info.timestep

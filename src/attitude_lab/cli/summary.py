@@ -155,9 +155,8 @@ def print_report(report: Report, console: Console | None = None, *,
         facts.append(f"RK4 step check on {info['rk4_steps_checked']} steps ("
                      + ("every step" if every == 1 else f"every {every}th step; --every-step "
                         "for all")
-                     + (f"; {con} more with active contacts, limits or equalities, not "
-                        "compared: their stage accelerations depend on the solver's warm "
-                        "start" if con else "") + ")")
+                     + (f"; {con} of them with active contacts, limits or equalities"
+                        if con else "") + ")")
     if facts:
         console.print(", ".join(facts))
     metrics = info.get("metrics")

@@ -52,6 +52,7 @@ raised naming the step and time.
 from __future__ import annotations
 
 import copy
+import itertools
 import threading
 from collections.abc import Iterator
 from dataclasses import fields
@@ -180,6 +181,9 @@ class _Buffers:
         ns4 = 4 if rk4 else 0
         self.rk4_qvel, self.rk4_qacc = np.empty((c, ns4, nv)), np.empty((c, ns4, nv))
         self.rk4_checked = np.zeros(c, dtype=bool)
+        # the warm start each checked row's step started from (RK4 runs): the stages are
+        # evaluated from it, as mj_step evaluates them
+        self.rk4_warmstart = np.zeros((c, nv if rk4 else 0))
         self.rk4_constrained = np.zeros(c, dtype=bool)
 
 
@@ -349,18 +353,46 @@ class Simulation:
             buf.control[:n, :nu] = buf.ctrl[:n]
             buf.control[:n, nu:] = self._input_vec
 
-    def _rollout(self, buf: _Buffers, n: int) -> np.ndarray:
+    def _rk4_rows(self, start: int, n: int) -> np.ndarray:
+        """Rows of a chunk whose step the RK4 step check evaluates (none outside RK4)."""
+        if self._rk4 is None:
+            return np.zeros(0, dtype=np.int64)
+        every = self.rk4_check_every
+        first = (-start) % every
+        return np.arange(first, n, every, dtype=np.int64)
+
+    def _rollout(self, buf: _Buffers, start: int, n: int) -> np.ndarray:
+        """Simulate the chunk's ``n`` steps with ``mujoco.rollout``; return MuJoCo's warning
+        counts.
+
+        The warm start goes on from the last chunk, as in one ``mj_step`` loop: without
+        it, rollout starts every call from zero, and a model with contacts, limits or
+        equalities leaves MuJoCo's own trajectory at the first chunk boundary (1e-11 in
+        qpos within a few hundred steps, growing), which would then depend on the chunking.
+        In an RK4 run the rollout stops before every row the RK4 step check evaluates, to
+        keep the warm start that step starts from (``rollout`` returns states, not warm
+        starts; the stages' constraint forces depend on it): ~20 µs per stop, +5 % on an
+        RK4 chunk checked every 100th step.
+        """
         cm, cd = self._cm, self._cd
         cd.warning.number[:] = 0
-        control = buf.control[None, :n] if buf.control.shape[1] else None
-        # the warm start goes on from the last chunk, as in one mj_step loop: without it,
-        # rollout starts every chunk from zero, and a model with contacts, limits or
-        # equalities leaves MuJoCo's own trajectory at the first chunk boundary (1e-11 in
-        # qpos within a few hundred steps, growing), which would then depend on the chunking
-        mj_rollout.rollout(
-            cm, cd, buf.state[0], control, control_spec=_CONTROL_SPEC, nstep=n,
-            initial_warmstart=buf.warmstart[None], state=buf.state[None, 1:n + 1],
-            sensordata=buf.sens[None, :n])
+        stops = self._rk4_rows(start, n)
+        bounds = np.union1d(stops, [0, n]).astype(np.int64)
+        ws = buf.warmstart
+        ctrl = buf.control if buf.control.shape[1] else None
+        for a, b in itertools.pairwise(bounds.tolist()):
+            if self._rk4 is not None and a < n:
+                buf.rk4_warmstart[a] = ws
+            mj_rollout.rollout(
+                cm, cd, buf.state[a], None if ctrl is None else ctrl[None, a:b],
+                control_spec=_CONTROL_SPEC, nstep=b - a, initial_warmstart=ws[None],
+                state=buf.state[None, a + 1:b + 1], sensordata=buf.sens[None, a:b])
+            if cd.warning.number.any():
+                # as one rollout does after a warning: the rows left hold the last state
+                buf.state[b + 1:n + 1] = buf.state[b]
+                buf.sens[b:n] = buf.sens[b - 1]
+                break
+            ws = cd.qacc_warmstart.copy()
         return cd.warning.number.copy()
 
     def _loop(self, buf: _Buffers, start: int, n: int, policy: Any,
@@ -379,9 +411,13 @@ class Simulation:
         warn = cd.warning.number
         rk4 = cm.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
         dt_step = mujoco.mj_step
+        stops = set(self._rk4_rows(start, n).tolist())
+        ws_rows, d_ws = buf.rk4_warmstart, cd.qacc_warmstart
         step1, step2, fwd, get = mujoco.mj_step1, mujoco.mj_step2, mujoco.mj_forward, \
             mujoco.mj_getState
         for k in range(n):
+            if k in stops:
+                ws_rows[k] = d_ws
             if rk4:
                 fwd(cm, cd)
             else:
@@ -438,8 +474,9 @@ class Simulation:
         constrained = buf.rk4_constrained[:n]
         constrained[:] = False
         if self._rk4 is not None:
-            checked[:] = (np.arange(start, start + n) % every) == 0
-            rows = np.flatnonzero(checked)
+            rows = self._rk4_rows(start, n)
+            checked[:] = False
+            checked[rows] = True
             buf.rk4_qvel[:n] = np.nan
             buf.rk4_qacc[:n] = np.nan
             if rows.size:
@@ -447,7 +484,7 @@ class Simulation:
                 qa = np.empty_like(qv)
                 con = np.empty(rows.size, dtype=bool)
                 self._rk4.evaluate(buf.state[rows], buf.ctrl[rows], self._input_vec, qv, qa,
-                                   con)
+                                   con, warmstart=buf.rk4_warmstart[rows])
                 constrained[rows] = con
                 buf.rk4_qvel[rows] = qv
                 buf.rk4_qacc[rows] = qa
@@ -566,11 +603,12 @@ class Simulation:
                        state: np.ndarray) -> tuple[_Job, _Buffers, int, int]:
         buf, s, n = self._take(start, n, state)
         self._controls(buf, s, n)
-        return _Job(self._rollout_and_scan, buf, n), buf, s, n
+        return _Job(self._rollout_and_scan, buf, s, n), buf, s, n
 
-    def _rollout_and_scan(self, buf: _Buffers, n: int) -> tuple[np.ndarray, int | None]:
+    def _rollout_and_scan(self, buf: _Buffers, start: int, n: int
+                          ) -> tuple[np.ndarray, int | None]:
         """In the worker thread: simulate and scan for divergence."""
-        warnings = self._rollout(buf, n)
+        warnings = self._rollout(buf, start, n)
         return warnings, self._first_bad(buf, n)
 
     def _sync(self, state: np.ndarray) -> None:

@@ -14,12 +14,16 @@ shows as a mismatch with MuJoCo's own step.
 Cost: four ``mj_forwardSkip`` and a few assignments per checked row, in a Python loop; the
 quaternion work is vectorized over all checked rows of the chunk.
 
-Warm start: stages are evaluated from the ``qacc_warmstart`` of the second ``MjData``, not
-the one the step used (``mjSTATE_FULLPHYSICS`` does not hold it, ``mujoco.rollout`` does not
-return it). Without active constraints the result does not depend on it; with contacts or
-limits the constraint solver's tolerance enters the stage accelerations (and through ``h²``
-the positions), so such rows are flagged (``rk4_constrained``) and the check counts them
-apart.
+Warm start: ``mj_step`` evaluates all four stages from the same ``qacc_warmstart`` (the
+last step's final ``qacc``; ``mj_advance`` saves it). With contacts, limits or equalities the
+constraint solver stops within its tolerance of the solution from wherever it starts, so the
+stage accelerations depend on it: measured on MuJoCo's car model, 8.7e-10 in the predicted
+``qvel`` from another warm start (1.7e-12 in the quaternion, over the check's tolerance),
+1.4e-16 from the step's own. The harness keeps the warm start of every checked row
+(``mjSTATE_FULLPHYSICS`` does not hold it and ``mujoco.rollout`` does not return it: the
+rollout stops before each checked row) and :meth:`RK4Stages.evaluate` starts every stage
+from it. Rows whose stages had active constraints are still flagged (``rk4_constrained``):
+the report says how many of the compared steps had them.
 """
 
 from __future__ import annotations
@@ -83,7 +87,8 @@ class RK4Stages:
 
     def evaluate(self, states: np.ndarray, ctrl: np.ndarray, inputs: np.ndarray | None,
                  qvel_out: np.ndarray, qacc_out: np.ndarray,
-                 constrained_out: np.ndarray | None = None) -> None:
+                 constrained_out: np.ndarray | None = None, *,
+                 warmstart: np.ndarray | None = None) -> None:
         """The four stages of the step from each of ``M`` states.
 
         Parameters
@@ -98,10 +103,12 @@ class RK4Stages:
         qvel_out, qacc_out : (M, 4, nv) arrays
             Filled with ``qvel`` and ``qacc`` of stage 1..4 (stage 1: the state itself).
         constrained_out : (M,) bool array, optional
-            True where a stage had active constraints (``nefc > 0``): there the stage
-            accelerations depend on the constraint solver's warm start, which a captured
-            state does not hold (measured on a limited ball joint: 6e-9 rad/s in qvel with
-            another warm start, 2e-13 with MuJoCo's).
+            True where a stage had active constraints (``nefc > 0``).
+        warmstart : (M, nv) array, optional
+            The ``qacc_warmstart`` each step started from; every stage of row ``r`` starts
+            from ``warmstart[r]``, as in ``mj_step``. Without it (None) the stages start from
+            whatever the evaluator's data holds, and rows with active constraints differ
+            from MuJoCo's step by the solver's tolerance.
         """
         m, d, h = self.model, self.data, self.h
         nq, nv, na = self.nq, self.nv, self.na
@@ -119,7 +126,7 @@ class RK4Stages:
         act_dot = np.empty((M, na))
         fwd, skip = mujoco.mj_forwardSkip, int(mujoco.mjtStage.mjSTAGE_NONE)
         set_state = mujoco.mj_setState
-        d_qacc, d_act_dot, d_ctrl = d.qacc, d.act_dot, d.ctrl
+        d_qacc, d_act_dot, d_ctrl, d_ws = d.qacc, d.act_dot, d.ctrl, d.qacc_warmstart
         nu = ctrl.shape[1] if ctrl.ndim == 2 else 0
         constrained = np.zeros(M, dtype=bool)
         def evaluate(r: int) -> None:
@@ -127,6 +134,8 @@ class RK4Stages:
             accelerations, activation rates and whether constraints were active."""
             if nu:
                 d_ctrl[:] = ctrl[r]
+            if warmstart is not None:
+                d_ws[:] = warmstart[r]
             fwd(m, d, skip, 1)
             acc[r] = d_qacc
             constrained[r] |= d.nefc > 0
