@@ -272,8 +272,9 @@ class Truth:
     rk4_checked : (n,) bool array
         Rows whose stages were computed (every ``rk4_every``-th step).
     rk4_constrained : (n,) bool array
-        Checked rows where a stage had active constraints (contacts, limits, equalities):
-        their stage accelerations depend on the solver's warm start, which is not captured.
+        Checked rows whose stages had active constraints (contacts, limits, equalities):
+        compared like the others (their stages start from the step's own warm start),
+        counted in the report.
     rk4_every : int
         The stage pass ran on steps ``step % rk4_every == 0`` (0: not an RK4 run).
     """
