@@ -158,6 +158,16 @@ class _Job:
         return self._value
 
 
+class _Done:
+    """A finished :class:`_Job` (work done on the calling thread)."""
+
+    def __init__(self, value: Any) -> None:
+        self._value = value
+
+    def result(self) -> Any:
+        return self._value
+
+
 class _Buffers:
     """One slot of the ring: MuJoCo's output (state rows 0..n, row 0 = initial; sensors;
     controls), which the chunk's fields view, and the arrays of its :class:`Truth`."""
@@ -231,6 +241,10 @@ class Simulation:
         ``"rollout"`` (open-loop policy, C-speed chunks) or ``"loop"`` (per-step policy).
     """
 
+    #: RK4 runs whose step check runs on every fewer steps than this simulate each chunk on
+    #: the calling thread (see :meth:`_start_rollout`).
+    THREAD_MIN_RK4_EVERY = 8
+
     def __init__(self, model: mujoco.MjModel, *, name: str, integrator: str | None = None,
                  timestep: float | None = None, keyframe: str | int | None = None,
                  random_state: bool = False, seed: int = 0, policy: Any = None,
@@ -283,6 +297,11 @@ class Simulation:
         self._rk4 = RK4Stages(m) if rk4 else None
         self._ring = [_Buffers(self.chunk_size, self._nstate, int(self._cm.nsensordata),
                                m, rk4) for _ in range(self.n_buffers)]
+        # rollout runs without its shape checks (_rollout): the buffers must be its shapes
+        b0 = self._ring[0]
+        if b0.sens.shape[1] != self._cm.nsensordata or b0.state.shape[1] != \
+                mujoco.mj_stateSize(self._cm, _STATE_SPEC):
+            raise RuntimeError("capture buffers do not match the capture model")
         self._slot = 0
 
     def set_policy(self, policy: Any) -> None:
@@ -322,6 +341,10 @@ class Simulation:
         """Compile the capture copy (frame sensors of every body and site)."""
         cc = build_capture_copy(self.model, spec, self.name)
         self._cm, self._cd = cc.model, cc.data
+        # one rollout object for the run's calls (mujoco.rollout.rollout makes one per call;
+        # an RK4 run calls it before every checked row): ~3 us a call instead of ~18
+        self._roll = mj_rollout.Rollout(nthread=0)
+        self._models, self._datas = [self._cm], [self._cd]
         self._sl_xpos, self._sl_xquat, self._sl_xmat = cc.xpos, cc.xquat, cc.xmat
         self._sl_spos, self._sl_smat = cc.site_xpos, cc.site_xmat
         self._sl_angmom, self._sl_linvel = cc.subtree_angmom, cc.body_linvel
@@ -371,10 +394,11 @@ class Simulation:
         qpos within a few hundred steps, growing), which would then depend on the chunking.
         In an RK4 run the rollout stops before every row the RK4 step check evaluates, to
         keep the warm start that step starts from (``rollout`` returns states, not warm
-        starts; the stages' constraint forces depend on it): ~20 µs per stop, +5 % on an
-        RK4 chunk checked every 100th step.
+        starts; the stages' constraint forces depend on it). One rollout object serves all
+        calls, without re-checking the buffers' shapes: ~3 µs a stop alone (measured, RK4
+        free body: 5.2 µs a step whole, 5.2 every 100th step, 8.3 every step).
         """
-        cm, cd = self._cm, self._cd
+        cd = self._cd
         cd.warning.number[:] = 0
         stops = self._rk4_rows(start, n)
         bounds = np.union1d(stops, [0, n]).astype(np.int64)
@@ -383,9 +407,12 @@ class Simulation:
         for a, b in itertools.pairwise(bounds.tolist()):
             if self._rk4 is not None and a < n:
                 buf.rk4_warmstart[a] = ws
-            mj_rollout.rollout(
-                cm, cd, buf.state[a], None if ctrl is None else ctrl[None, a:b],
-                control_spec=_CONTROL_SPEC, nstep=b - a, initial_warmstart=ws[None],
+            # shapes as rollout wants them, from the buffers sized for this model: (1, nstate)
+            # (1, nv), (1, steps, ncontrol), (1, steps, nstate), (1, steps, nsensordata)
+            self._roll.rollout(
+                self._models, self._datas, buf.state[a:a + 1],
+                None if ctrl is None else ctrl[None, a:b], control_spec=_CONTROL_SPEC,
+                skip_checks=True, nstep=b - a, initial_warmstart=ws[None],
                 state=buf.state[None, a + 1:b + 1], sensordata=buf.sens[None, a:b])
             if cd.warning.number.any():
                 # as one rollout does after a warning: the rows left hold the last state
@@ -603,6 +630,11 @@ class Simulation:
                        state: np.ndarray) -> tuple[_Job, _Buffers, int, int]:
         buf, s, n = self._take(start, n, state)
         self._controls(buf, s, n)
+        if self._rk4 is not None and self.rk4_check_every < self.THREAD_MIN_RK4_EVERY:
+            # the rollout stops before nearly every row: in a thread, its thousands of
+            # returns fight the checking thread's stage pass for the GIL (measured: twice
+            # the CPU of running it here, before the chunk's checks)
+            return _Done(self._rollout_and_scan(buf, s, n)), buf, s, n
         return _Job(self._rollout_and_scan, buf, s, n), buf, s, n
 
     def _rollout_and_scan(self, buf: _Buffers, start: int, n: int
