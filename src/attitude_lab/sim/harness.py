@@ -34,6 +34,11 @@ against ``mj_kinematics``.
 
 State: rows hold ``mjSTATE_FULLPHYSICS`` (time, qpos, qvel, act, ...). A keyframe's
 ``mocap_pos/mocap_quat`` are not part of it; the harness passes them to every step itself.
+Neither is the constraint solver's warm start (``qacc_warmstart``): each chunk starts from
+the one the last chunk ended with, as one ``mj_step`` loop does (rollout would start from
+zero), and an RK4 run keeps the warm start of every step its RK4 step check evaluates, by
+stopping the rollout before it (:meth:`Simulation._rollout`). A run whose check runs on
+every few steps (fewer than ``THREAD_MIN_RK4_EVERY``) simulates on the calling thread.
 
 Buffers: chunks are views into a small ring of preallocated buffers (``n_buffers``, default
 3): of MuJoCo's output rows themselves (the state and sensor rows rollout wrote; only the
