@@ -206,6 +206,27 @@ def test_the_solver_warm_start_carries_across_chunks(integrator):
         assert ncon > 0          # the constraints were active: the warm start mattered
 
 
+@pytest.mark.parametrize("integrator", ["implicitfast", "rk4"])
+def test_a_sleeping_model_is_chunked_like_one_mj_step_loop(integrator):
+    """MuJoCo 4's island sleeping keeps its state in mjData, outside mjSTATE_FULLPHYSICS:
+    the chunked run (the same capture data from chunk to chunk) still equals a plain
+    mj_step loop bit for bit, through the bodies falling asleep."""
+    xml = CONSTRAINED_XML.replace('<option timestep="0.002"/>',
+                                  '<option timestep="0.002"><flag sleep="enable"/></option>')
+    model, name = load_model_string(xml, "sleeping")
+    sim = Simulation(model, name=name, chunk_size=300, integrator=integrator)
+    m = sim.model
+    d = mujoco.MjData(m)
+    mujoco.mj_setState(m, d, sim.initial_state(), mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    qpos = _concat([copy_chunk(c) for c in sim.run(2500, ramp=True)], "qpos_next")
+    slept = False
+    for k in range(2500):
+        mujoco.mj_step(m, d)
+        slept |= bool(np.any(d.tree_asleep >= 0))
+        np.testing.assert_array_equal(qpos[k], d.qpos, err_msg=f"step {k}")
+    assert slept
+
+
 def test_buffers_are_reused_and_memory_bounded():
     model, name = load_model("free_body")
     sim = Simulation(model, name=name, keyframe="spin_major", chunk_size=100, n_buffers=3)

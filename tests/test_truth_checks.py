@@ -384,6 +384,46 @@ def test_a_quaternion_mistake_is_caught_on_a_grounded_model(monkeypatch):
     assert not c.passed and c.max_error > 1e-6, c.max_error
 
 
+# MuJoCo 4's island sleeping: a box and a ball come to rest on a plane and are put to sleep
+SLEEPING = """<mujoco model="sleeping"><option timestep="0.002"><flag sleep="enable"/></option>
+<worldbody>
+  <geom type="plane" size="3 3 0.1"/>
+  <body name="box" pos="0 0 0.2" euler="10 20 30"><freejoint/>
+    <geom type="box" size="0.1 0.08 0.05"/></body>
+  <body name="ball" pos="0.5 0 0.3"><freejoint/><geom type="sphere" size="0.05"/></body>
+</worldbody></mujoco>"""
+
+
+@pytest.mark.parametrize("integrator", ["implicitfast", "rk4"])
+def test_sleeping_trees_are_not_momentum_or_rk4_failures(integrator):
+    """A sleeping tree's velocities are skipped by MuJoCo (cvel and the velocity sensors
+    read zero while its qvel may not), and a sleeping tree is not integrated: those rows are
+    counted, not compared. Before, kinetic_energy failed at 2.7e281 (relative to a zero
+    rebuilt energy) and the RK4 step check at 2.6e-6 on every sleeping row."""
+    m, name = load_model_string(SLEEPING, "sleeping")
+    sim = Simulation(m, name=name, integrator=integrator, rk4_check_every=1)
+    assert sim.info.sleep_enabled
+    report = _report(sim, 4000)
+    assert report.passed, [c.name for c in report.checks if not c.passed]
+    ke = report.check("kinetic_energy")
+    skipped = ke.counted["steps_sleep_mismatch"]
+    assert 1 <= skipped < 4000 and ke.samples == 4000 - skipped
+    assert report.check("subtree_angmom").counted["steps_sleep_mismatch"] == skipped
+    if integrator == "rk4":
+        counted = report.check("rk4_quat_step").counted
+        assert counted["rk4_steps_asleep"] > 0
+        assert counted["rk4_steps_checked"] + counted["rk4_steps_asleep"] == 4000
+        assert report.check("rk4_quat_step").max_error < 1e-13
+
+
+def test_sleeping_models_still_catch_a_mistake(monkeypatch):
+    """The awake rows are compared: a body-frame ω integrated as world-frame fails."""
+    monkeypatch.setattr(al, "quat_integrate", _world_frame)
+    m, name = load_model_string(SLEEPING, "sleeping")
+    report = _report(Simulation(m, name=name, integrator="rk4", rk4_check_every=1), 300)
+    assert not report.check("rk4_quat_step").passed
+
+
 def test_a_translating_vehicle_is_not_a_momentum_failure():
     """The quadrotor's flip boost: it climbs at ~3 m/s without turning, so its angular
     momentum is ~1e-17 and every relative velocity is rounding of the absolute ones. The

@@ -35,7 +35,7 @@ import numpy as np
 
 from attitude_lab.checks.report import ChunkCheck
 from attitude_lab.checks.tolerances import tolerance
-from attitude_lab.checks.truth import worst_result
+from attitude_lab.checks.truth import still_trees, worst_result
 from attitude_lab.sim import rkmk4
 from attitude_lab.sim.capture import JOINT_BALL, JOINT_FREE, Chunk, ModelInfo
 
@@ -108,9 +108,17 @@ def check_rk4_step(info: ModelInfo, chunk: Chunk, tol: dict | None = None,
     # rows with active constraints are compared too (their stages start from the step's own
     # warm start); how many there were is reported
     con = truth.rk4_checked & truth.rk4_constrained
-    rows = np.flatnonzero(truth.rk4_checked)
+    # MuJoCo 4's sleeping: a sleeping tree is not integrated (its qvel stays zero), and one
+    # put to sleep in the step ends it with zero qvel; the stage pass knows no sleep, so
+    # steps where a tree is still before or after are not compared (counted)
+    still = still_trees(info, chunk.qvel) | still_trees(info, chunk.qvel_next)
+    asleep = truth.rk4_checked & still.any(axis=1) if still.shape[1] else None
+    use = truth.rk4_checked if asleep is None else truth.rk4_checked & ~asleep
+    rows = np.flatnonzero(use)
     counted = {"rk4_steps_checked": int(rows.size),
-               "rk4_steps_constrained": int(con.sum())}
+               "rk4_steps_constrained": int((con & use).sum())}
+    if asleep is not None:
+        counted["rk4_steps_asleep"] = int(asleep.sum())
     h = info.timestep
     every = int(truth.rk4_every)
     when = "every step" if every == 1 else f"every {every}th step"

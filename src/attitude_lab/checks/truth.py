@@ -126,6 +126,45 @@ def body_dynamics(info: ModelInfo, chunk: Chunk) -> dict[str, np.ndarray]:
     return {"com": com, "vcom": vcom, "omega": omega, "spin": spin, "rot_energy": rot_energy}
 
 
+def still_trees(info: ModelInfo, qvel: np.ndarray) -> np.ndarray:
+    """(n, ntree) bool: the trees whose every dof has ``qvel`` exactly zero (asleep, or at
+    rest). Empty (n, 0) unless the model enables MuJoCo 4's sleeping."""
+    tid = np.asarray(info.dof_treeid, dtype=np.int64)
+    if not info.sleep_enabled or tid.size != info.nv or tid.size == 0:
+        return np.zeros((qvel.shape[0], 0), dtype=bool)
+    moving = np.asarray(qvel) != 0.0                                   # (n, nv)
+    T = int(tid.max()) + 1
+    out = np.ones((qvel.shape[0], T), dtype=bool)
+    for t in range(T):
+        out[:, t] = ~moving[:, tid == t].any(axis=1)
+    return out
+
+
+def sleep_transition_rows(info: ModelInfo, qvel: np.ndarray, body_linvel: np.ndarray,
+                          body_angvel: np.ndarray) -> np.ndarray:
+    """(n,) bool: rows where a tree sleeps in MuJoCo's velocity stage but not in the state:
+    the tree's body velocities (``cvel``, read by the frame sensors) are all exactly zero
+    while its ``qvel`` is not, or the reverse. MuJoCo skips the velocities of a sleeping
+    tree, so its own data disagree there (``energy[1]`` comes from ``qvel``,
+    ``subtree_angmom`` from ``cvel``), and the momentum and energy checks do not compare
+    those rows. Measured on a box and a ball coming to rest on a plane: under implicitfast
+    the one row where each is put to sleep (``qvel`` ~1e-4, every velocity sensor 0); under
+    RK4, 761 of 4000 rows (a sleeping box keeps a ``qvel`` of ~1e-3)."""
+    still = still_trees(info, qvel)
+    n = qvel.shape[0]
+    if still.shape[1] == 0:
+        return np.zeros(n, dtype=bool)
+    btid = np.asarray(info.body_treeid, dtype=np.int64)
+    v0 = ~((np.asarray(body_linvel) != 0.0).any(axis=2)
+           | (np.asarray(body_angvel) != 0.0).any(axis=2))             # (n, nbody)
+    out = np.zeros(n, dtype=bool)
+    for t in range(still.shape[1]):
+        bodies = np.flatnonzero(btid == t)
+        if bodies.size:
+            out |= v0[:, bodies].all(axis=1) != still[:, t]
+    return out
+
+
 #: Scales below this are made of subnormal numbers (a spring RK4 damps to 1e-160 m squares
 #: to 1e-320 J): no relative accuracy is left there, so errors are taken relative to it.
 SUBNORMAL_SCALE = 1e-290
@@ -158,6 +197,9 @@ def check_momentum_energy_truth(info: ModelInfo, chunk: Chunk, tol: dict | None 
                    "live runs only)", tol)
     dyn = body_dynamics(info, chunk)
     com, vcom, spin = dyn["com"], dyn["vcom"], dyn["spin"]
+    # a tree asleep in MuJoCo's velocity stage but not in qvel (or the reverse)
+    asleep = sleep_transition_rows(info, chunk.qvel, truth.body_linvel, truth.body_angvel)
+    skip = {"steps_sleep_mismatch": int(asleep.sum())} if info.sleep_enabled else None
     mass = info.body_mass[1:]                                   # (B,)
     out: list[ChunkCheck] = []
 
@@ -189,8 +231,9 @@ def check_momentum_energy_truth(info: ModelInfo, chunk: Chunk, tol: dict | None 
     scale = (_norm(spin) + orbit_scale) @ S.T + own_scale
     err = _relative(_norm(L - _components(truth.subtree_angmom[:, 1:])), scale)
     err[:, ~heavy] = np.nan                                    # massless subtrees: no COM
+    err[asleep] = np.nan
     out.append(worst_result(NAMES[0], DESCRIPTIONS[0], tolerance(NAMES[0], tol), err,
-                            list(info.body_names[1:])))
+                            list(info.body_names[1:]), counted=skip))
 
     # --- kinetic energy
     v = dyn["vcom"]
@@ -201,8 +244,9 @@ def check_momentum_energy_truth(info: ModelInfo, chunk: Chunk, tol: dict | None 
         arm = 0.5 * np.einsum("v,nv,nv->n", info.dof_armature, chunk.qvel, chunk.qvel)
         ke, scale = ke + arm, scale + arm
     err = _relative(np.abs(ke - truth.energy[:, 1]), scale)
+    err[asleep] = np.nan
     out.append(worst_result(NAMES[1], DESCRIPTIONS[1], tolerance(NAMES[1], tol),
-                            err[:, None], ["model"]))
+                            err[:, None], ["model"], counted=skip))
 
     # --- potential energy
     why = info.potential_energy_reason

@@ -149,6 +149,11 @@ def print_report(report: Report, console: Console | None = None, *,
         facts.append(f"|ΔL|/|L| {_num(info['angular_momentum_drift'])}")
     if "kinetic_energy_drift" in info:
         facts.append(f"|ΔE|/E {_num(info['kinetic_energy_drift'])}")
+    sleep = max((int(c.counted.get("steps_sleep_mismatch", 0)) for c in report.checks),
+                default=0)
+    if sleep:
+        facts.append(f"momentum and energy not compared on {sleep} steps where a tree sleeps "
+                     "in MuJoCo's velocity stage but not in qvel")
     if info.get("rk4_steps_checked") is not None and info.get("rk4_check_every"):
         every = int(info["rk4_check_every"])
         con = int(info.get("rk4_steps_constrained") or 0)
@@ -156,7 +161,9 @@ def print_report(report: Report, console: Console | None = None, *,
                      + ("every step" if every == 1 else f"every {every}th step; --every-step "
                         "for all")
                      + (f"; {con} of them with active contacts, limits or equalities"
-                        if con else "") + ")")
+                        if con else "")
+                     + (f"; {info['rk4_steps_asleep']} more with a sleeping tree, not "
+                        "compared" if info.get("rk4_steps_asleep") else "") + ")")
     if facts:
         console.print(", ".join(facts))
     metrics = info.get("metrics")

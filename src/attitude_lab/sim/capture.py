@@ -123,6 +123,12 @@ class ModelInfo:
         ``""`` when gravity and linear joint springs are the only sources of MuJoCo's
         potential energy (so :mod:`attitude_lab.checks.truth` can rebuild it), else what
         else contributes (tendon springs, polynomial stiffness, flexes ...).
+    sleep_enabled : bool
+        MuJoCo 4's island sleeping is on (``<flag sleep="enable"/>``): a tree at rest is put
+        to sleep (its ``qvel`` set to zero, its velocity stage skipped) and woken on contact.
+    dof_treeid, body_treeid : (nv,), (nbody,) int arrays
+        MuJoCo ``dof_treeid`` / ``body_treeid``: the kinematic tree (the unit that sleeps) of
+        every dof and body (-1: a body welded to the world).
     """
 
     name: str
@@ -176,6 +182,9 @@ class ModelInfo:
     gravity_enabled: bool = True
     springs_enabled: bool = True
     potential_energy_reason: str = "not known"
+    sleep_enabled: bool = False
+    dof_treeid: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    body_treeid: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
 
     @property
     def nbody(self) -> int:

@@ -214,5 +214,8 @@ def extract_model_info(model: mujoco.MjModel, name: str, *,
         gravity_enabled=not model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_GRAVITY,
         springs_enabled=not model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_SPRING,
         potential_energy_reason=potential_energy_sources(model),
+        sleep_enabled=bool(model.opt.enableflags & mujoco.mjtEnableBit.mjENBL_SLEEP),
+        dof_treeid=np.array(model.dof_treeid, dtype=np.int64).reshape(-1),
+        body_treeid=np.array(model.body_treeid, dtype=np.int64).reshape(-1),
     )
     return ModelInfo(**kw)
