@@ -424,6 +424,40 @@ def test_sleeping_models_still_catch_a_mistake(monkeypatch):
     assert not report.check("rk4_quat_step").passed
 
 
+# Four joints in one body (two offset hinges, a slide, a ball), a massless body and a light
+# tip: from a random state it tumbles into a singular mass matrix within ~70 RK4 steps.
+UNSTABLE = """<mujoco model="unstable"><option timestep="0.002" gravity="0.3 -0.2 -9.81"/>
+<worldbody>
+  <body name="gimbal" pos="0.1 0.2 1" quat="0.8 0.2 0.3 0.1">
+    <joint name="j1" type="hinge" axis="1 0 0" pos="0.05 0 0" ref="0.3"/>
+    <joint name="j2" type="hinge" axis="0 1 1" pos="0 0.02 0.01"/>
+    <joint name="s1" type="slide" axis="0 0 1" ref="-0.1"/>
+    <joint name="j3" type="ball" pos="0.01 0.01 0.01"/>
+    <geom type="box" size="0.1 0.05 0.02" pos="0.1 0 0" euler="5 10 15"/>
+    <site name="g" pos="0.2 0 0" euler="30 0 60"/>
+    <body name="massless" pos="0.2 0 0"><site name="m" pos="0.01 0 0"/>
+      <body name="tip" pos="0.1 0 0"><joint name="j4" type="hinge" axis="0 0 1"/>
+        <geom type="sphere" size="0.02" pos="0.05 0 0"/></body></body>
+  </body>
+</worldbody></mujoco>"""
+
+
+def test_the_step_that_blows_up_is_the_divergence_not_an_rk4_failure():
+    """The step that ends in a qvel of 6e22 (from 1.8e3) is where the run diverged: MuJoCo's
+    own bound (mjMAXVAL, 1e10) says so at the next step's start. Before, that step was
+    kept and the RK4 check failed there at 0.93 (quaternion) and 4e20 (qvel), and the step
+    before it at 8.9e-8 rad/s (4e-10 of its 4.6e6 rad/s² stage accelerations, through a
+    nearly singular mass matrix): the qvel error is now relative above 1."""
+    m, name = load_model_string(UNSTABLE, "unstable")
+    sim = Simulation(m, name=name, integrator="rk4", random_state=True, seed=0,
+                     policy=RandomPolicy(0), rk4_check_every=1)
+    report = _report(sim, 200)
+    div = report.info["diverged"]
+    assert div["step"] == 69 and "mjMAXVAL" in div["message"], div
+    assert [c.name for c in report.checks if not c.passed] == ["divergence"]
+    assert report.check("rk4_quat_step").samples == 69
+
+
 def test_a_translating_vehicle_is_not_a_momentum_failure():
     """The quadrotor's flip boost: it climbs at ~3 m/s without turning, so its angular
     momentum is ~1e-17 and every relative velocity is rounding of the absolute ones. The

@@ -14,7 +14,8 @@ sign: the update defines it) and next ``qvel``:
 
 =================  ===============================================================
 ``rk4_quat_step``  ‖q_pred − q_{k+1}‖ per free/ball joint (tolerance 1e-12)
-``rk4_qvel_step``  max |v_pred − v_{k+1}| over the dofs (rad/s, m/s)
+``rk4_qvel_step``  max |v_pred − v_{k+1}| over the dofs, divided by
+                   max(1, |v_k| + h Σ B_i |qacc_i|) (rad/s, m/s below 1, relative above)
 =================  ===============================================================
 
 Steps that were not checked are NaN (not counted). The counts ``rk4_steps_checked`` (rows
@@ -149,11 +150,18 @@ def check_rk4_step(info: ModelInfo, chunk: Chunk, tol: dict | None = None,
     v_err = np.full((n, info.nv), np.nan)
     if rows.size:
         B = np.asarray(rkmk4.RK4_B)
-        v_pred = chunk.qvel[rows] + h * np.einsum("i,miv->mv", B, truth.rk4_qacc[rows])
-        v_err[rows] = np.abs(v_pred - chunk.qvel_next[rows])
+        qacc = truth.rk4_qacc[rows]
+        v_pred = chunk.qvel[rows] + h * np.einsum("i,miv->mv", B, qacc)
+        # relative to the size of the terms once they pass 1 (rad/s, m/s): near a blow-up
+        # (a stage qacc of 4.6e6 the step before MuJoCo's INERTIA warning) the rounding of
+        # the stage accelerations, amplified by an ill-conditioned mass matrix, is 4e-10 of
+        # them; healthy runs are far below 1 and read as before
+        scale = np.abs(chunk.qvel[rows]) + h * np.einsum("i,miv->mv", B, np.abs(qacc))
+        v_err[rows] = np.abs(v_pred - chunk.qvel_next[rows]) / np.maximum(scale, 1.0)
     name = NAMES[1]
     out.append(worst_result(name, f"v_k + h Σ B_i qacc_i (stage accelerations from "
-                            f"mj_forward) vs MuJoCo qvel_k+1, every dof, {when}",
+                            f"mj_forward) vs MuJoCo qvel_k+1, every dof, {when}; relative "
+                            f"to max(1, |v_k| + h Σ B_i |qacc_i|)",
                             tolerance(name, tol), v_err, _dof_names(info)))
     return out
 

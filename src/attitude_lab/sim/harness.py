@@ -528,12 +528,19 @@ class Simulation:
                      rk4_checked=checked, rk4_constrained=constrained, rk4_every=every)
 
     def _first_bad(self, buf: _Buffers, n: int) -> int | None:
-        """Index of the first row whose step produced a non-finite state (the sensors are
-        functions of the state; MuJoCo's warnings catch the rest)."""
+        """Index of the first row whose step produced a bad state: not finite, or a
+        ``qpos``/``qvel`` beyond ``mujoco.mjMAXVAL`` (1e10, the bound MuJoCo's own
+        ``mj_checkPos``/``mj_checkVel`` warn at, at the start of the next step). That step
+        is the blow-up itself: its result is finite but rounding noise (a qvel of 6e22 from
+        1.8e3), so nothing can be compared there. The sensors are functions of the state;
+        MuJoCo's warnings catch the rest."""
         rows = buf.state[1:n + 1]
-        if np.isfinite(rows).all():   # the common case: one pass, no per-row work
+        pv = rows[:, 1:1 + self.model.nq + self.model.nv]
+        # the common case: two passes, no per-row work (NaN fails the bound test too)
+        if np.isfinite(rows).all() and np.abs(pv).max(initial=0.0) <= mujoco.mjMAXVAL:
             return None
-        return int(np.argmax(~np.isfinite(rows).all(axis=1)))
+        ok = np.isfinite(rows).all(axis=1) & (np.abs(pv) <= mujoco.mjMAXVAL).all(axis=1)
+        return int(np.argmax(~ok))
 
     def _warning_text(self, counts: np.ndarray) -> str:
         names = [w.name for w in sorted(
@@ -604,6 +611,10 @@ class Simulation:
                     why = []
                     if not np.isfinite(buf.state[bad + 1]).all():
                         why.append("the state became NaN/Inf")
+                    elif np.abs(buf.state[bad + 1, 1:1 + self.model.nq + self.model.nv]
+                                ).max(initial=0.0) > mujoco.mjMAXVAL:
+                        why.append(f"qpos/qvel exceeded MuJoCo's bound of "
+                                   f"{mujoco.mjMAXVAL:g} (mjMAXVAL)")
                     if warnings.any():
                         text = f" ({messages[0].strip()})" if messages else ""
                         why.append(f"MuJoCo warning {self._warning_text(warnings)}{text}")
