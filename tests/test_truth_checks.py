@@ -215,6 +215,40 @@ def test_momentum_and_energy_catch_frame_mistakes(monkeypatch, mistake, target, 
         assert np.nanmax(checks[name].errors) > 1e-3, (name, np.nanmax(checks[name].errors))
 
 
+# A spacecraft 3.9e7 m from the origin with a panning antenna: MuJoCo's velocities and mass
+# matrix carry the rounding of positions that large (differences of ~3e7 m numbers).
+FAR = """<mujoco model="far"><option timestep="0.002" gravity="0 0 0"/>
+<worldbody>
+  <body name="ship" pos="3.3e7 -1.7e7 2.1e6"><freejoint/>
+    <geom type="box" size="1 0.5 0.2" mass="100"/>
+    <body name="antenna" pos="0.7 0.2 0.3"><joint name="pan" type="hinge" axis="0 0 1"/>
+      <geom type="capsule" fromto="0 0 0 0.4 0 0" size="0.02" mass="1"/></body>
+  </body>
+</worldbody></mujoco>"""
+
+
+def test_a_body_far_from_the_origin_is_not_an_energy_failure():
+    """kinetic_energy failed at 5e-10 there, against a scale of the energy terms alone; the
+    scale now holds the rounding MuJoCo's own velocities carry (m |v| |ω| |c| per body),
+    and a mistake is still caught."""
+    m, name = load_model_string(FAR, "far")
+    sim = Simulation(m, name=name, random_state=True, seed=0, policy=RandomPolicy(0))
+    report = _report(sim, 500)
+    assert report.passed, [(c.name, c.max_error) for c in report.checks if not c.passed]
+
+
+def test_a_mistake_is_caught_far_from_the_origin(monkeypatch):
+    monkeypatch.setattr(al, "matrix_from_quat", _passive_matrix)
+    m, name = load_model_string(FAR, "far")
+    sim = Simulation(m, name=name, random_state=True, seed=0, policy=RandomPolicy(0))
+    chunk = copy_chunk(next(iter(sim.run(50))))
+    checks = {c.name: c for c in run_all(sim.info, chunk)}
+    # ~1e-8: far from the origin both scales are mostly the rounding of the positions,
+    # and the mistake still reads 100x the tolerance (1e-10); near the origin it is O(1)
+    for name in ("kinetic_energy", "subtree_angmom"):
+        assert np.nanmax(checks[name].errors) > 1e-9, name
+
+
 def test_world_frame_omega_for_the_inertia_term_is_caught():
     """A body-frame ω where the world-frame one belongs: L = I_world ω_body is wrong."""
     sim = _sim("chain", "euler")

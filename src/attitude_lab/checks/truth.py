@@ -21,7 +21,9 @@ and the bodies' world-frame velocities from ``cvel``) and its poses:
   (tendon springs, polynomial stiffness, flexes).
 
 Errors are relative to the sum of the magnitudes of the terms (the scale the float64
-rounding works on; floored at :data:`SUBNORMAL_SCALE`), so they read as float64 agreement:
+rounding works on, including the rounding MuJoCo's own velocities carry from absolute
+positions: a body far from the origin; floored at :data:`SUBNORMAL_SCALE`), so they read as
+float64 agreement:
 ~1e-16 per operation. A transposed inertia rotation, a body-frame ω used as world-frame, a
 passive rotation of ``body_ipos`` or a forgotten parallel-axis term moves them to O(1).
 
@@ -239,7 +241,11 @@ def check_momentum_energy_truth(info: ModelInfo, chunk: Chunk, tol: dict | None 
     v = dyn["vcom"]
     trans = 0.5 * mass * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
     ke = trans.sum(axis=1) + dyn["rot_energy"].sum(axis=1)
-    scale = ke.copy()                                          # every term is >= 0
+    # every term is >= 0; MuJoCo's velocities (cvel, about the subtree's centre of mass)
+    # and its mass matrix carry the rounding of the absolute positions they are differences
+    # of: m |v| |ω| eps |c| per body, so a body 3e7 m from the origin reads as float64
+    # agreement (it failed at 5e-10 against the terms alone)
+    scale = ke + (mass * _norm(v) * _norm(dyn["omega"]) * c_abs).sum(axis=1)
     if info.dof_armature.size and np.any(info.dof_armature != 0):
         arm = 0.5 * np.einsum("v,nv,nv->n", info.dof_armature, chunk.qvel, chunk.qvel)
         ke, scale = ke + arm, scale + arm
