@@ -127,6 +127,50 @@ def test_malformed_xml_names_file_and_line(tmp_path):
     _one_line_error(cli("run", str(bad), "--no-record"), "broken.xml:3", "malformed XML")
 
 
+def _falling_boxes(tmp_path, start_height: float) -> str:
+    """20 boxes and a 60 kB arena: their contacts overflow it when they land."""
+    boxes = "".join(f'<body pos="{(i % 5) * 0.25} {(i // 5) * 0.25} '
+                    f'{start_height + 0.3 * i}"><freejoint/><geom type="box" '
+                    f'size="0.1 0.1 0.1"/></body>' for i in range(20))
+    path = tmp_path / "boxes.xml"
+    path.write_text(f'<mujoco model="boxes"><size memory="60K"/><option timestep="0.002"/>'
+                    f'<worldbody><geom type="plane" size="5 5 0.1"/>{boxes}</worldbody>'
+                    f'</mujoco>')
+    return str(path)
+
+
+def test_a_mujoco_error_mid_run_ends_it_like_a_divergence(tmp_path):
+    """MuJoCo's own errors (mujoco.FatalError: here its arena overflows when the boxes
+    land, in the chunk from step 512) used to end the run with a Python traceback. The run
+    now ends there like a divergence: the steps before are kept, checked and recorded."""
+    out, rrd = tmp_path / "r.json", tmp_path / "r.rrd"
+    p = cli("run", _falling_boxes(tmp_path, 10.0), "--duration", "4", "--save", str(rrd),
+            "--json", str(out))
+    assert p.returncode == 1 and "Traceback" not in p.stderr, p.stderr
+    assert "stopped in the chunk from step 512: MuJoCo error: mj_stackAlloc" in p.stderr
+    assert "increase <size memory" in p.stderr
+    r = json.loads(out.read_text())
+    assert r["steps"] == 512 and r["info"]["diverged"]["step"] == 512
+    assert [c["name"] for c in r["checks"] if not c["passed"]] == ["divergence"]
+    i = cli("inspect", str(rrd))
+    assert "data of 512 steps verified" in i.stdout, (i.stdout, i.stderr)
+
+
+def test_a_model_mujoco_cannot_start_is_one_clear_error(tmp_path):
+    """A flex plate with bending elasticity compiles under Euler; under implicitfast,
+    MuJoCo refuses it at the first mj_forward (mujoco.FatalError, a traceback before): one
+    line naming the integrator and MuJoCo's reason."""
+    plate = tmp_path / "plate.xml"
+    plate.write_text('<mujoco model="plate"><option timestep="0.002"/><worldbody>'
+                     '<flexcomp name="plate" type="grid" count="4 4 1" spacing=".1 .1 .1" '
+                     'pos="0 0 1" radius=".01" dim="2" mass="0.1"><elasticity young="1e4" '
+                     'poisson="0.2" thickness="8e-3" elastic2d="bend"/></flexcomp>'
+                     '</worldbody></mujoco>')
+    p = cli("run", str(plate), "--integrator", "implicitfast", "--no-record")
+    _one_line_error(p, "plate: MuJoCo cannot simulate this model with the implicitfast "
+                    "integrator", "flex elasticity")
+
+
 def test_divergence_exits_1_naming_step_and_time(tmp_path):
     out = tmp_path / "d.json"
     p = cli("run", "tests/models/diverges.xml", "--keyframe", "stretched", "--no-record",

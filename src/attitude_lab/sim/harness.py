@@ -58,6 +58,7 @@ from __future__ import annotations
 
 import copy
 import itertools
+import math
 import threading
 from collections.abc import Iterator
 from dataclasses import fields
@@ -67,7 +68,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout as mj_rollout
 
-from attitude_lab.errors import SimulationDiverged, UsageError
+from attitude_lab.errors import ModelError, SimulationDiverged, UsageError
 from attitude_lab.math.sampling import random_quat
 from attitude_lab.settings import DEFAULT_RK4_CHECK_EVERY
 from attitude_lab.sim import models
@@ -161,6 +162,11 @@ class _Job:
         if self._exc is not None:
             raise self._exc
         return self._value
+
+
+def _mujoco_text(e: BaseException) -> str:
+    """MuJoCo's message of an error, on one line."""
+    return " ".join(str(e).split()) or type(e).__name__
 
 
 class _Done:
@@ -283,7 +289,13 @@ class Simulation:
         self.data = mujoco.MjData(m)
         self.keyframe = self._resolve_keyframe(keyframe)
         self.random_state = bool(random_state)
-        self._set_initial_state()
+        try:
+            self._set_initial_state()
+        except mujoco.FatalError as e:   # e.g. flex elasticity under an implicit integrator
+            integ = {v: k for k, v in INTEGRATORS.items()}.get(self.model.opt.integrator,
+                                                                str(self.model.opt.integrator))
+            raise ModelError(f"{name}: MuJoCo cannot simulate this model with the {integ} "
+                             f"integrator: {_mujoco_text(e)}") from None
         self.policy = policy if policy is not None else ConstantPolicy(self.data.ctrl.copy())
         reset = getattr(self.policy, "reset", None)
         if callable(reset):
@@ -542,6 +554,15 @@ class Simulation:
         ok = np.isfinite(rows).all(axis=1) & (np.abs(pv) <= mujoco.mjMAXVAL).all(axis=1)
         return int(np.argmax(~ok))
 
+    def _fatal(self, step: int, e: BaseException) -> SimulationDiverged:
+        """A MuJoCo error (``mujoco.FatalError``) in the chunk from ``step``: the run ends
+        there like a divergence, with the chunks before it kept."""
+        t = float(self.data.time) if step == self.step else math.nan
+        return SimulationDiverged(
+            f"simulation of {self.name!r} stopped in the chunk from step {step}: MuJoCo error: "
+            f"{_mujoco_text(e)}; the {step} steps before it were kept and checked",
+            step=step, time=t)
+
     def _warning_text(self, counts: np.ndarray) -> str:
         names = [w.name for w in sorted(
             (getattr(mujoco.mjtWarning, a) for a in dir(mujoco.mjtWarning)
@@ -589,10 +610,14 @@ class Simulation:
             while nxt is not None:
                 here, nxt = nxt, next(plan, None)
                 if self.mode == "rollout":
-                    if pending is None:
-                        pending = self._start_rollout(*here, state)
-                    job, buf, s, n = pending
-                    warnings, bad = job.result()
+                    try:
+                        if pending is None:
+                            pending = self._start_rollout(*here, state)
+                        job, buf, s, n = pending
+                        warnings, bad = job.result()
+                    except mujoco.FatalError as e:
+                        pending = None
+                        raise self._fatal(here[0], e) from None
                     pending = None
                     if bad is None and warnings.any():
                         # locate the step that warned: replay the chunk step by step
@@ -602,7 +627,10 @@ class Simulation:
                         pending = self._start_rollout(*nxt, buf.state[n])
                 else:
                     buf, s, n = self._take(*here, state)
-                    done = self._loop(buf, s, n, self.policy)
+                    try:
+                        done = self._loop(buf, s, n, self.policy)
+                    except mujoco.FatalError as e:
+                        raise self._fatal(s, e) from None
                     warnings = self._cd.warning.number.copy()
                     bad = self._first_bad(buf, n)
                     if done < n:
@@ -626,7 +654,11 @@ class Simulation:
                     raise err
                 self.step = s + n
                 state = buf.state[n].copy()
-                yield self._chunk(buf, s, n)
+                try:
+                    chunk = self._chunk(buf, s, n)
+                except mujoco.FatalError as e:   # the RK4 stage pass
+                    raise self._fatal(s, e) from None
+                yield chunk
             self._sync(state)
         finally:
             if pending is not None:
