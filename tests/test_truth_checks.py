@@ -492,6 +492,52 @@ def test_the_step_that_blows_up_is_the_divergence_not_an_rk4_failure():
     assert report.check("rk4_quat_step").samples == 69
 
 
+def test_a_step_that_moves_with_the_last_bit_of_its_stages_is_counted_not_failed():
+    """Contacts can make a step switch with the last bit of a stage state (MuJoCo's cube
+    model: the project's dexp⁻¹ one bit off in one coordinate, 1.3e-8 rad/s in qvel). A row
+    that misses MuJoCo's step AND whose prediction moves by more than a quarter of the
+    tolerance from stage states one float64 step away is counted (rk4_steps_sensitive),
+    not failed; a row that misses while the nudged pass agrees still fails."""
+    from attitude_lab.checks.rk4 import check_rk4_step
+
+    m, name = load_model_string(GROUNDED, "grounded")
+    sim = Simulation(m, name=name, policy=RandomPolicy(4), rk4_check_every=1)
+    chunk = copy_chunk(next(iter(sim.run(64))))
+    t = chunk.truth
+    assert np.isfinite(t.rk4_qacc_nudged).all()         # every row had contacts
+    clean = check_rk4_step(sim.info, chunk)
+    assert np.nanmax(clean[0].errors) < 1e-13 and np.nanmax(clean[1].errors) < 1e-13
+    a, b = 10, 20
+    t.rk4_qacc[a, 2] += 1e-3                             # row a misses ...
+    t.rk4_qacc_nudged[a] = t.rk4_qacc[a]
+    t.rk4_qacc_nudged[a, 2] -= 2e-3                      # ... and swings with the last bit
+    t.rk4_qacc[b, 2] += 1e-3                             # row b misses, the nudge agrees
+    t.rk4_qacc_nudged[b] = t.rk4_qacc[b]
+    q, v = check_rk4_step(sim.info, chunk)
+    assert np.isnan(v.errors[a]) and np.isnan(q.errors[a])
+    assert v.errors[b] > 1e-9                            # a failure, as it must be
+    assert q.counted["rk4_steps_sensitive"] == 1 and q.counted["rk4_steps_checked"] == 63
+
+
+# A static, heavy base at the origin beside a tumbling free body: the base's terms relative to
+# the model's centre of mass are large and cancel to rounding, while its absolute position
+# and velocity are zero (MuJoCo's nut-and-bolt model failed subtree_angmom at 1e277).
+STATIC_AT_ORIGIN = """<mujoco model="bolt"><option timestep="0.002" gravity="0 0 0"/>
+<worldbody>
+  <body name="base" pos="0 0 0"><geom type="cylinder" size="0.3 0.1" mass="500"/></body>
+  <body name="nut" pos="1 0.5 0.2"><freejoint/><geom type="box" size="0.2 0.1 0.1" mass="400"/>
+  </body>
+</worldbody></mujoco>"""
+
+
+def test_a_static_body_at_the_origin_is_not_a_momentum_failure():
+    m, name = load_model_string(STATIC_AT_ORIGIN, "bolt")
+    sim = Simulation(m, name=name, random_state=True, seed=0, policy=RandomPolicy(0))
+    report = _report(sim, 300)
+    c = report.check("subtree_angmom")
+    assert c.passed and c.max_error < 1e-14, c.max_error
+
+
 def test_a_translating_vehicle_is_not_a_momentum_failure():
     """The quadrotor's flip boost: it climbs at ~3 m/s without turning, so its angular
     momentum is ~1e-17 and every relative velocity is rounding of the absolute ones. The

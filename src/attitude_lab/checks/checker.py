@@ -81,7 +81,8 @@ class RunChecker:
                 report.info["angular_momentum_drift"] = c.max_error
             if c.name == "kinetic_energy_drift" and c.samples:
                 report.info["kinetic_energy_drift"] = c.max_error
-            for key in ("rk4_steps_checked", "rk4_steps_constrained", "rk4_steps_asleep"):
+            for key in ("rk4_steps_checked", "rk4_steps_constrained", "rk4_steps_asleep",
+                        "rk4_steps_sensitive"):
                 if key in c.counted:
                     report.info[key] = int(c.counted[key])
         if "rk4_check_every" in self.context:

@@ -123,21 +123,74 @@ def check_rk4_step(info: ModelInfo, chunk: Chunk, tol: dict | None = None,
     h = info.timestep
     every = int(truth.rk4_every)
     when = "every step" if every == 1 else f"every {every}th step"
-    out = []
-    # orientation
     joints, qa, va = _rotational(info)
+    idx4 = qa[:, None] + np.arange(4)
+    B = np.asarray(rkmk4.RK4_B)
+
+    def predict(r: np.ndarray, qvel_st: np.ndarray, qacc_st: np.ndarray
+                ) -> tuple[np.ndarray | None, np.ndarray, np.ndarray]:
+        """The project's step of rows ``r`` from their stages: orientations (M, J, 4) of
+        the free/ball joints, velocities (M, nv) and the velocities' scale."""
+        q_pred = None
+        if joints:
+            omega = qvel_st[:, :, va[:, None] + np.arange(3)]            # (M, 4, J, 3)
+            k = rkmk4.stage_tangents(np.moveaxis(omega, 2, 1), h)        # (M, J, 4, 3)
+            q_pred = rkmk4.combine(chunk.qpos[r][:, idx4], k, h)
+        v_pred = chunk.qvel[r] + h * np.einsum("i,miv->mv", B, qacc_st)
+        # relative to the size of the terms once they pass 1 (rad/s, m/s): near a blow-up
+        # (a stage qacc of 4.6e6 the step before MuJoCo's INERTIA warning) the rounding of
+        # the stage accelerations, amplified by an ill-conditioned mass matrix, is 4e-10 of
+        # them; healthy runs are far below 1 and read as before
+        scale = np.abs(chunk.qvel[r]) + h * np.einsum("i,miv->mv", B, np.abs(qacc_st))
+        return q_pred, v_pred, np.maximum(scale, 1.0)
+
+    def qdist(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        d = a - b
+        return np.sqrt(np.einsum("mji,mji->mj", d, d))
+
     q_err = np.full((n, len(joints)), np.nan)
-    if joints and rows.size:
-        omega = truth.rk4_qvel[rows][:, :, va[:, None] + np.arange(3)]   # (M, 4, J, 3)
-        k = rkmk4.stage_tangents(np.moveaxis(omega, 2, 1), h)            # (M, J, 4, 3)
-        idx4 = qa[:, None] + np.arange(4)
-        q_pred = rkmk4.combine(chunk.qpos[rows][:, idx4], k, h)
-        d = q_pred - chunk.qpos_next[rows][:, idx4]
-        q_err[rows] = np.sqrt(np.einsum("mji,mji->mj", d, d))
+    v_err = np.full((n, info.nv), np.nan)
+    if rows.size:
+        q_pred, v_pred, scale = predict(rows, truth.rk4_qvel[rows], truth.rk4_qacc[rows])
+        if q_pred is not None:
+            q_err[rows] = qdist(q_pred, chunk.qpos_next[rows][:, idx4])
+            # and the project's stage orientations against MuJoCo's (the stages themselves
+            # are evaluated at MuJoCo's: see attitude_lab.sim.rk4_stages)
+            se = getattr(truth, "rk4_stage_error", None)
+            if se is not None and se.shape == q_err.shape:
+                q_err[rows] = np.maximum(q_err[rows], se[rows])
+        v_err[rows] = np.abs(v_pred - chunk.qvel_next[rows]) / scale
+        # a row that misses MuJoCo's step while its prediction moves by more than a quarter
+        # of the tolerance when its stage states move by one float64 step (contacts
+        # switching on or off): MuJoCo's step cannot be reproduced to rounding there,
+        # however right the math; counted, not compared (rows that match stay compared)
+        qn = getattr(truth, "rk4_qvel_nudged", None)
+        an = getattr(truth, "rk4_qacc_nudged", None)
+        if qn is not None and an is not None and qn.shape[0] == n:
+            tq, tv = tolerance(NAMES[0], tol), tolerance(NAMES[1], tol)
+            missed = (v_err[rows] > tv).any(axis=1)
+            if joints:
+                missed |= (q_err[rows] > tq).any(axis=1)
+            nud = rows[missed & np.isfinite(an[rows]).all(axis=(1, 2))]
+            if nud.size:
+                pos = np.searchsorted(rows, nud)
+                q2, v2, _ = predict(nud, qn[nud], an[nud])
+                sens = (np.abs(v2 - v_pred[pos]) / scale[pos]).max(axis=1) > 0.25 * tv
+                if q2 is not None:
+                    sens |= qdist(q2, q_pred[pos]).max(axis=1) > 0.25 * tq
+                bad = nud[sens]
+                q_err[bad] = np.nan
+                v_err[bad] = np.nan
+                if bad.size:
+                    counted["rk4_steps_sensitive"] = int(bad.size)
+                    counted["rk4_steps_checked"] -= int(bad.size)
+                    counted["rk4_steps_constrained"] -= int(bad.size)
+    out = []
     name = NAMES[0]
     desc = (f"RKMK4 step q_k ⊗ exp(h Σ B_i dexp⁻¹(θ_i) ω_i / 2) from the four stages "
-            f"(mj_forward at stage states built with quat_integrate) vs MuJoCo q_k+1, "
-            f"free/ball joints, {when}")
+            f"(mj_forward at MuJoCo's stage states) vs MuJoCo q_k+1, and the stage "
+            f"orientations q_k ⊗ exp(h A_i k_i / 2) (quat_integrate) vs MuJoCo's, free/ball "
+            f"joints, {when}")
     if not joints:
         out.append(ChunkCheck(name=name, description=f"{desc} — n/a: no free or ball joints",
                               tolerance=tolerance(name, tol), errors=np.full(n, np.nan),
@@ -146,18 +199,6 @@ def check_rk4_step(info: ModelInfo, chunk: Chunk, tol: dict | None = None,
     else:
         out.append(worst_result(name, desc, tolerance(name, tol), q_err,
                                 [info.jnt_names[j] for j in joints], counted=counted))
-    # velocity
-    v_err = np.full((n, info.nv), np.nan)
-    if rows.size:
-        B = np.asarray(rkmk4.RK4_B)
-        qacc = truth.rk4_qacc[rows]
-        v_pred = chunk.qvel[rows] + h * np.einsum("i,miv->mv", B, qacc)
-        # relative to the size of the terms once they pass 1 (rad/s, m/s): near a blow-up
-        # (a stage qacc of 4.6e6 the step before MuJoCo's INERTIA warning) the rounding of
-        # the stage accelerations, amplified by an ill-conditioned mass matrix, is 4e-10 of
-        # them; healthy runs are far below 1 and read as before
-        scale = np.abs(chunk.qvel[rows]) + h * np.einsum("i,miv->mv", B, np.abs(qacc))
-        v_err[rows] = np.abs(v_pred - chunk.qvel_next[rows]) / np.maximum(scale, 1.0)
     name = NAMES[1]
     out.append(worst_result(name, f"v_k + h Σ B_i qacc_i (stage accelerations from "
                             f"mj_forward) vs MuJoCo qvel_k+1, every dof, {when}; relative "

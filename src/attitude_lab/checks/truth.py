@@ -228,7 +228,12 @@ def check_momentum_energy_truth(info: ModelInfo, chunk: Chunk, tol: dict | None 
     v_sub = (vcom @ Sm.T) / safe
     own = msub * _cross(c_sub, v_sub)
     L = (spin + orbit) @ S.T - own
-    orbit_scale = mass * (_norm(com) * v_abs + c_abs * _norm(vcom))         # (n, B)
+    # the orbit terms' own size |m c × v| ≤ m |c| |v| (relative c, v) and the rounding they
+    # carry from the absolute ones: a static body at the origin beside a moving one has
+    # c_abs = v_abs = 0 while its relative terms cancel to rounding (MuJoCo's nut-and-bolt
+    # model failed at 1e277 against a zero scale)
+    v_rel = _norm(vcom)
+    orbit_scale = mass * (_norm(com) * (v_abs + v_rel) + c_abs * v_rel)       # (n, B)
     own_scale = orbit_scale @ Sm.T                                          # ≥ |own| terms
     scale = (_norm(spin) + orbit_scale) @ S.T + own_scale
     err = _relative(_norm(L - _components(truth.subtree_angmom[:, 1:])), scale)

@@ -163,7 +163,10 @@ def print_report(report: Report, console: Console | None = None, *,
                      + (f"; {con} of them with active contacts, limits or equalities"
                         if con else "")
                      + (f"; {info['rk4_steps_asleep']} more with a sleeping tree, not "
-                        "compared" if info.get("rk4_steps_asleep") else "") + ")")
+                        "compared" if info.get("rk4_steps_asleep") else "")
+                     + (f"; {info['rk4_steps_sensitive']} more where contacts make the step "
+                        "move with the last bit of its stages, not compared"
+                        if info.get("rk4_steps_sensitive") else "") + ")")
     if facts:
         console.print(", ".join(facts))
     metrics = info.get("metrics")

@@ -276,8 +276,17 @@ class Truth:
     rk4_qvel, rk4_qacc : (n, 4, nv) arrays
         RK4 only: ``qvel`` and ``qacc`` at the four stages MuJoCo evaluates inside the step
         from row ``k`` (stage 1 is row ``k`` itself), recomputed with ``mj_forward`` on a
-        second ``MjData`` at stage states built by the project's quaternion math
-        (:mod:`attitude_lab.sim.rk4_stages`). NaN on rows that were not checked.
+        second ``MjData`` at MuJoCo's stage states, from tangent rates built by the
+        project's ``dexp⁻¹`` (:mod:`attitude_lab.sim.rk4_stages`). NaN on rows that were
+        not checked.
+    rk4_qvel_nudged, rk4_qacc_nudged : (n, 4, nv) arrays
+        RK4 only, rows with active constraints: the same stages from stage states one
+        float64 step away (:meth:`~attitude_lab.sim.rk4_stages.RK4Stages.evaluate`
+        ``nudge``): how sensitive the step is to the last bit. NaN elsewhere.
+    rk4_stage_error : (n, J) array
+        RK4 only: per free/ball joint, the largest difference of the project's stage
+        orientation (``quat_integrate``) from MuJoCo's over the step's stages. NaN on rows
+        that were not checked.
     rk4_checked : (n,) bool array
         Rows whose stages were computed (every ``rk4_every``-th step).
     rk4_constrained : (n,) bool array
@@ -297,6 +306,9 @@ class Truth:
     rk4_checked: np.ndarray
     rk4_constrained: np.ndarray
     rk4_every: int = 0
+    rk4_stage_error: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    rk4_qvel_nudged: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 0)))
+    rk4_qacc_nudged: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 0)))
 
     def rows(self, rows: np.ndarray | slice) -> Truth:
         """The given rows (copies)."""
@@ -307,7 +319,15 @@ class Truth:
                      rk4_qacc=self.rk4_qacc[rows].copy(),
                      rk4_checked=self.rk4_checked[rows].copy(),
                      rk4_constrained=self.rk4_constrained[rows].copy(),
-                     rk4_every=self.rk4_every)
+                     rk4_every=self.rk4_every,
+                     rk4_stage_error=_rows_of(self.rk4_stage_error, rows),
+                     rk4_qvel_nudged=_rows_of(self.rk4_qvel_nudged, rows),
+                     rk4_qacc_nudged=_rows_of(self.rk4_qacc_nudged, rows))
+
+
+def _rows_of(a: np.ndarray, rows: np.ndarray | slice) -> np.ndarray:
+    """``a[rows]`` copied, or ``a`` copied when it holds no rows (not captured)."""
+    return a[rows].copy() if a.shape[0] else a.copy()
 
 
 def as_frame_sensor_rows(R: np.ndarray) -> np.ndarray:

@@ -76,7 +76,7 @@ from attitude_lab.sim.capture import Chunk, Truth
 from attitude_lab.sim.capture_copy import build_capture_copy
 from attitude_lab.sim.model_info import INTEGRATORS, extract_model_info
 from attitude_lab.sim.policies import ConstantPolicy, is_open_loop
-from attitude_lab.sim.rk4_stages import RK4Stages
+from attitude_lab.sim.rk4_stages import RK4Stages, rotational_dofs
 
 _STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
 # Inputs that are not part of FULLPHYSICS but that a keyframe sets: passed to rollout with
@@ -206,6 +206,10 @@ class _Buffers:
         # evaluated from it, as mj_step evaluates them
         self.rk4_warmstart = np.zeros((c, nv if rk4 else 0))
         self.rk4_constrained = np.zeros(c, dtype=bool)
+        nj = rotational_dofs(model)[0].size if rk4 else 0
+        self.rk4_stage_error = np.full((c, nj), np.nan)
+        self.rk4_qvel_nudged = np.full((c, ns4, nv), np.nan)
+        self.rk4_qacc_nudged = np.full((c, ns4, nv), np.nan)
 
 
 class Simulation:
@@ -523,21 +527,41 @@ class Simulation:
             checked[rows] = True
             buf.rk4_qvel[:n] = np.nan
             buf.rk4_qacc[:n] = np.nan
+            buf.rk4_stage_error[:n] = np.nan
             if rows.size:
                 qv = np.empty((rows.size, 4, self.model.nv))
                 qa = np.empty_like(qv)
                 con = np.empty(rows.size, dtype=bool)
+                se = np.empty((rows.size, buf.rk4_stage_error.shape[1]))
                 self._rk4.evaluate(buf.state[rows], buf.ctrl[rows], self._input_vec, qv, qa,
-                                   con, warmstart=buf.rk4_warmstart[rows])
+                                   con, warmstart=buf.rk4_warmstart[rows],
+                                   stage_error_out=se)
                 constrained[rows] = con
                 buf.rk4_qvel[rows] = qv
                 buf.rk4_qacc[rows] = qa
+                buf.rk4_stage_error[rows] = se
+                # rows with active constraints once more, from stage states one float64
+                # step away: where contacts make the step that sensitive, it cannot be
+                # reproduced to rounding (see checks.rk4)
+                buf.rk4_qvel_nudged[:n] = np.nan
+                buf.rk4_qacc_nudged[:n] = np.nan
+                crow = rows[con]
+                if crow.size:
+                    qv2 = np.empty((crow.size, 4, self.model.nv))
+                    qa2 = np.empty_like(qv2)
+                    self._rk4.evaluate(buf.state[crow], buf.ctrl[crow], self._input_vec, qv2,
+                                       qa2, warmstart=buf.rk4_warmstart[crow], nudge=True)
+                    buf.rk4_qvel_nudged[crow] = qv2
+                    buf.rk4_qacc_nudged[crow] = qa2
         else:
             checked[:] = False
         return Truth(subtree_angmom=buf.subtree_angmom[:n], body_linvel=buf.body_linvel[:n],
                      body_angvel=buf.body_angvel[:n], energy=buf.energy[:n],
                      rk4_qvel=buf.rk4_qvel[:n], rk4_qacc=buf.rk4_qacc[:n],
-                     rk4_checked=checked, rk4_constrained=constrained, rk4_every=every)
+                     rk4_checked=checked, rk4_constrained=constrained, rk4_every=every,
+                     rk4_stage_error=buf.rk4_stage_error[:n],
+                     rk4_qvel_nudged=buf.rk4_qvel_nudged[:n],
+                     rk4_qacc_nudged=buf.rk4_qacc_nudged[:n])
 
     def _first_bad(self, buf: _Buffers, n: int) -> int | None:
         """Index of the first row whose step produced a bad state: not finite, or a

@@ -1,18 +1,27 @@
 """Recompute the four stages of MuJoCo's RK4 step for chosen rows of a chunk.
 
 For a row (the state before a step), :class:`RK4Stages` rebuilds the stage states as MuJoCo 4's
-``mj_RungeKutta`` does (:mod:`attitude_lab.sim.rkmk4`: the free/ball quaternions with the
-project's ``quat_integrate`` and ``dexp⁻¹`` correction, everything else by addition), sets
-them on a second ``MjData`` and evaluates each with ``mj_forwardSkip(m, d, mjSTAGE_NONE, 1)``
-(``mj_forward`` without sensors, as ``mj_RungeKutta`` does; sensors do not act on the
-dynamics). The stage ``qvel`` and ``qacc`` go into the chunk's
+``mj_RungeKutta`` does: the tangent rates with the project's ``dexp⁻¹`` correction
+(:mod:`attitude_lab.sim.rkmk4`), the state ``X[0] ⊕ h A_i k_i`` with MuJoCo's
+``mj_integratePos``, and beside it the project's own stage orientation
+``quat_integrate(q0, A_i k_i, h)``, compared with MuJoCo's (``stage_error_out``). It sets the
+stage states on a second ``MjData`` and evaluates each with ``mj_forwardSkip(m, d,
+mjSTAGE_NONE, 1)`` (``mj_forward`` without sensors, as ``mj_RungeKutta`` does; sensors do not
+act on the dynamics). The stage ``qvel`` and ``qacc`` go into the chunk's
 :class:`~attitude_lab.sim.capture.Truth`; :mod:`attitude_lab.checks.rk4` combines them into the
-step and compares it with MuJoCo's next ``qpos``/``qvel``. A wrong quaternion update (a
-missing ½, a world-frame ω) builds the wrong stage states and combines them wrongly: either
-shows as a mismatch with MuJoCo's own step.
+step with the project's math and compares it with MuJoCo's next ``qpos``/``qvel``. A wrong
+quaternion update (a missing ½, a world-frame ω) builds the wrong stage orientations and
+combines them wrongly; a wrong ``dexp⁻¹`` moves the stage states: each shows as a mismatch
+with MuJoCo's own step.
 
-Cost: four ``mj_forwardSkip`` and a few assignments per checked row, in a Python loop; the
-quaternion work is vectorized over all checked rows of the chunk.
+Why MuJoCo's stage states and not the project's: with contacts, the ~1e-16 by which the
+project's stage quaternions differ can switch a contact on or off, and the stage velocities
+then differ by far more than rounding (MuJoCo's cube model: 1.5e-3 rad/s; 0.0 at MuJoCo's
+stage states). Comparing the stage orientations themselves checks the same math without
+that chaos.
+
+Cost: four ``mj_forwardSkip``, three ``mj_integratePos`` and a few assignments per checked
+row, in a Python loop; the project's quaternion work is vectorized over the chunk's rows.
 
 Warm start: ``mj_step`` evaluates all four stages from the same ``qacc_warmstart`` (the
 last step's final ``qacc``; ``mj_advance`` saves it). With contacts, limits or equalities the
@@ -72,23 +81,12 @@ class RK4Stages:
         q4 = self.quat_adr[:, None] + np.arange(4)
         d3 = self.rot_dof[:, None] + np.arange(3)
         self._q4, self._d3 = q4, d3
-        # qpos coordinates that are added to (hinge, slide, free positions) and their dofs
-        lin_q, lin_v = [], []
-        for j in range(m.njnt):
-            t, qa, va = int(m.jnt_type[j]), int(m.jnt_qposadr[j]), int(m.jnt_dofadr[j])
-            if t == JOINT_FREE:
-                lin_q += [qa, qa + 1, qa + 2]
-                lin_v += [va, va + 1, va + 2]
-            elif t != JOINT_BALL:
-                lin_q.append(qa)
-                lin_v.append(va)
-        self._lin_q = np.array(lin_q, dtype=np.int64)
-        self._lin_v = np.array(lin_v, dtype=np.int64)
 
     def evaluate(self, states: np.ndarray, ctrl: np.ndarray, inputs: np.ndarray | None,
                  qvel_out: np.ndarray, qacc_out: np.ndarray,
                  constrained_out: np.ndarray | None = None, *,
-                 warmstart: np.ndarray | None = None) -> None:
+                 warmstart: np.ndarray | None = None,
+                 stage_error_out: np.ndarray | None = None, nudge: bool = False) -> None:
         """The four stages of the step from each of ``M`` states.
 
         Parameters
@@ -109,6 +107,24 @@ class RK4Stages:
             from ``warmstart[r]``, as in ``mj_step``. Without it (None) the stages start from
             whatever the evaluator's data holds, and rows with active constraints differ
             from MuJoCo's step by the solver's tolerance.
+        stage_error_out : (M, J) array, optional
+            Filled with the largest ``|q_project − q_mujoco|`` over stages 2..4 of every free
+            and ball joint: the project's stage orientation ``quat_integrate(q0, a k, h)``
+            against MuJoCo's own (``mj_integratePos``), from the same tangent rate ``k``.
+
+        The stages are evaluated at MuJoCo's stage states (``mj_integratePos`` of the
+        tangent rates built with the project's ``dexp⁻¹``), where ``mj_step`` evaluates
+        them: with contacts, the ~1e-16 by which the project's stage quaternions differ can
+        switch a contact on or off (MuJoCo's cube model: 1.5e-3 rad/s in the stage
+        velocities from one such flip; 0.0 at MuJoCo's stage states). The project's stage
+        orientations are compared with MuJoCo's instead (``stage_error_out``); a wrong
+        ``dexp⁻¹`` still moves the stage states, a wrong ``quat_integrate`` both.
+
+        ``nudge``: move every stage state of stages 2..4 up by one float64 step
+        (``nextafter``) before evaluating it. The project's ``dexp⁻¹`` can differ from
+        MuJoCo's in the last bit (one coordinate of one stage of MuJoCo's cube model), and
+        where contacts make the dynamics that sensitive the step cannot be reproduced to
+        rounding: the check compares a nudged pass with the plain one to find those rows.
         """
         m, d, h = self.model, self.data, self.h
         nq, nv, na = self.nq, self.nv, self.na
@@ -151,15 +167,25 @@ class RK4Stages:
         k = v0.copy()                                   # tangent rates k_1 = v_1
         qpos = np.empty((M, nq))
         d_qpos, d_qvel, d_act = d.qpos, d.qvel, d.act
+        integrate_pos = mujoco.mj_integratePos
+        J = self.quat_adr.size
+        stage_err = np.zeros((M, J))
         for i in range(3):
             a = RK4_A[i]
-            # stage state X[0] ⊕ h a k_i
-            qpos[:] = q0
-            qpos[:, self._lin_q] = q0[:, self._lin_q] + h * (a * k[:, self._lin_v])
+            # stage state X[0] ⊕ h a k_i, as mj_RungeKutta builds it (mj_integratePos)
+            dx = a * k
+            for r in range(M):
+                qpos[r] = q0[r]
+                integrate_pos(m, qpos[r], dx[r], h)
+            if nudge:
+                np.nextafter(qpos, np.inf, out=qpos)
             theta = None
-            if self.quat_adr.size:
+            if J:
                 k_rot = k[:, self._d3]                  # (M, J, 3)
-                qpos[:, self._q4] = stage_rotation(q0_rot, k_rot, a, h)
+                # the project's stage orientation, against MuJoCo's
+                dq = stage_rotation(q0_rot, k_rot, a, h) - qpos[:, self._q4]
+                np.maximum(stage_err, np.sqrt(np.einsum("mji,mji->mj", dq, dq)),
+                           out=stage_err)
                 theta = h * (a * k_rot)
             qvel = v0 + h * (a * acc)
             act = act0 + h * (a * act_dot) if na else act0
@@ -179,3 +205,5 @@ class RK4Stages:
                 k[:, self._d3] = dexp_inv(theta, qvel[:, self._d3])
         if constrained_out is not None:
             constrained_out[:] = constrained
+        if stage_error_out is not None:
+            stage_error_out[:] = stage_err
