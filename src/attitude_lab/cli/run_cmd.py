@@ -71,8 +71,9 @@ def _common(p: argparse.ArgumentParser, duration: float) -> None:
     p.add_argument("--chunk-size", type=int, default=4096, metavar="N",
                    help=argparse.SUPPRESS)
     p.add_argument("--every-step", action="store_true",
-                   help="RK4: run the RK4 step check (4 mj_forward per step) on every step "
-                   "instead of every 100th")
+                   help="RK4: run the RK4 step check (4 mj_forward per step, 8 where "
+                   "contacts, limits or equalities are active) on every step instead of "
+                   "every 100th")
 
 
 def _output_arguments(parser: argparse.ArgumentParser) -> None:
