@@ -151,6 +151,7 @@ def test_a_mujoco_error_mid_run_ends_it_like_a_divergence(tmp_path):
     assert "increase <size memory" in p.stderr
     r = json.loads(out.read_text())
     assert r["steps"] == 512 and r["info"]["diverged"]["step"] == 512
+    assert r["info"]["diverged"]["time"] == pytest.approx(512 * 0.002)
     assert [c["name"] for c in r["checks"] if not c["passed"]] == ["divergence"]
     i = cli("inspect", str(rrd))
     assert "data of 512 steps verified" in i.stdout, (i.stdout, i.stderr)

@@ -58,7 +58,6 @@ from __future__ import annotations
 
 import copy
 import itertools
-import math
 import threading
 from collections.abc import Iterator
 from dataclasses import fields
@@ -578,10 +577,13 @@ class Simulation:
         ok = np.isfinite(rows).all(axis=1) & (np.abs(pv) <= mujoco.mjMAXVAL).all(axis=1)
         return int(np.argmax(~ok))
 
-    def _fatal(self, step: int, e: BaseException) -> SimulationDiverged:
-        """A MuJoCo error (``mujoco.FatalError``) in the chunk from ``step``: the run ends
-        there like a divergence, with the chunks before it kept."""
-        t = float(self.data.time) if step == self.step else math.nan
+    def _fatal(self, step: int, start: np.ndarray, e: BaseException) -> SimulationDiverged:
+        """A MuJoCo error (``mujoco.FatalError``) in the chunk from ``step`` (whose first
+        state is ``start``): the run ends there like a divergence, with the chunks before it
+        kept, and the simulation stays at that state."""
+        t = float(start[0])
+        self.step = step
+        self._sync(start)
         return SimulationDiverged(
             f"simulation of {self.name!r} stopped in the chunk from step {step}: MuJoCo error: "
             f"{_mujoco_text(e)}; the {step} steps before it were kept and checked",
@@ -641,7 +643,7 @@ class Simulation:
                         warnings, bad = job.result()
                     except mujoco.FatalError as e:
                         pending = None
-                        raise self._fatal(here[0], e) from None
+                        raise self._fatal(here[0], state, e) from None
                     pending = None
                     if bad is None and warnings.any():
                         # locate the step that warned: replay the chunk step by step
@@ -654,7 +656,7 @@ class Simulation:
                     try:
                         done = self._loop(buf, s, n, self.policy)
                     except mujoco.FatalError as e:
-                        raise self._fatal(s, e) from None
+                        raise self._fatal(s, state, e) from None
                     warnings = self._cd.warning.number.copy()
                     bad = self._first_bad(buf, n)
                     if done < n:
@@ -676,12 +678,12 @@ class Simulation:
                     if bad > 0:
                         yield self._chunk(buf, s, bad)
                     raise err
-                self.step = s + n
-                state = buf.state[n].copy()
                 try:
                     chunk = self._chunk(buf, s, n)
                 except mujoco.FatalError as e:   # the RK4 stage pass
-                    raise self._fatal(s, e) from None
+                    raise self._fatal(s, state, e) from None
+                self.step = s + n
+                state = buf.state[n].copy()
                 yield chunk
             self._sync(state)
         finally:
