@@ -163,6 +163,15 @@ class _Job:
         return self._value
 
 
+def _steps_kept(n: int) -> str:
+    """``"the 18 steps before it were kept and checked"`` (one step: singular; none: said)."""
+    if n == 0:
+        return "no step before it was simulated"
+    if n == 1:
+        return "the 1 step before it was kept and checked"
+    return f"the {n} steps before it were kept and checked"
+
+
 def _mujoco_text(e: BaseException) -> str:
     """MuJoCo's message of an error, on one line."""
     return " ".join(str(e).split()) or type(e).__name__
@@ -586,7 +595,7 @@ class Simulation:
         self._sync(start)
         return SimulationDiverged(
             f"simulation of {self.name!r} stopped in the chunk from step {step}: MuJoCo error: "
-            f"{_mujoco_text(e)}; the {step} steps before it were kept and checked",
+            f"{_mujoco_text(e)}; {_steps_kept(step)}",
             step=step, time=t)
 
     def _warning_text(self, counts: np.ndarray) -> str:
@@ -601,7 +610,7 @@ class Simulation:
         step = start + j
         return SimulationDiverged(
             f"simulation of {self.name!r} diverged at step {step} (t = {t:.6g} s): {why}; "
-            f"the {step} steps before it were kept and checked (try a smaller timestep "
+            f"{_steps_kept(step)} (try a smaller timestep "
             "or another integrator)", step=step, time=t)
 
     def run(self, n_steps: int, *, ramp: bool = False) -> Iterator[Chunk]:
