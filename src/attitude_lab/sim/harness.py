@@ -536,6 +536,8 @@ class Simulation:
             buf.rk4_qvel[:n] = np.nan
             buf.rk4_qacc[:n] = np.nan
             buf.rk4_stage_error[:n] = np.nan
+            buf.rk4_qvel_nudged[:n] = np.nan
+            buf.rk4_qacc_nudged[:n] = np.nan
             if rows.size:
                 qv = np.empty((rows.size, 4, self.model.nv))
                 qa = np.empty_like(qv)
@@ -551,8 +553,6 @@ class Simulation:
                 # rows with active constraints once more, from stage states one float64
                 # step away: where contacts make the step that sensitive, it cannot be
                 # reproduced to rounding (see checks.rk4)
-                buf.rk4_qvel_nudged[:n] = np.nan
-                buf.rk4_qacc_nudged[:n] = np.nan
                 crow = rows[con]
                 if crow.size:
                     qv2 = np.empty((crow.size, 4, self.model.nv))
