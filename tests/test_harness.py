@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import itertools
+import threading
+import time
 from pathlib import Path
 
 import mujoco
@@ -238,6 +240,84 @@ def test_buffers_are_reused_and_memory_bounded():
     assert not np.shares_memory(seen[0], seen[1])
     assert sim.step == 1000
     assert sim.data.time == pytest.approx(1000 * sim.model.opt.timestep)
+
+
+class _Recording(ConstantPolicy):
+    """Open-loop constant controls that note the first step of each chunk asked for."""
+
+    def __init__(self, ctrl):
+        super().__init__(ctrl)
+        self.starts = []
+
+    def open_loop(self, start, n, dt):
+        self.starts.append(start)
+        return super().open_loop(start, n, dt)
+
+
+def test_the_worker_runs_ahead_but_never_overwrites_a_chunk_in_use():
+    # the simulation thread works up to n_buffers - 2 chunks ahead of the chunk being
+    # checked; a yielded chunk stays valid until two more have been requested
+    model, name = load_model("quadrotor")
+    size = 50
+    sim = Simulation(model, name=name, keyframe="hover", chunk_size=size, n_buffers=4)
+    policy = _Recording(sim.data.ctrl.copy())
+    sim.set_policy(policy)
+    held = []
+    ahead = []
+    for k, c in enumerate(sim.run(20 * size)):
+        deadline = time.monotonic() + 5.0
+        while len(policy.starts) < min(k + 3, 20) and time.monotonic() < deadline:
+            time.sleep(0.001)
+        time.sleep(0.01)                       # time to go further, if it would
+        ahead.append(len(policy.starts) - 1 - k)
+        held.append((c, copy_chunk(c)))
+        if k >= 1:                             # the chunk before is still intact
+            before, its_copy = held[k - 1]
+            np.testing.assert_array_equal(before.qpos, its_copy.qpos)
+            np.testing.assert_array_equal(before.xquat, its_copy.xquat)
+            np.testing.assert_array_equal(before.sensordata, its_copy.sensordata)
+    assert max(ahead) == 2 and min(ahead[:-2]) == 2, ahead
+    assert np.shares_memory(held[0][0].qpos, held[4][0].qpos)    # a ring of 4
+
+
+def test_a_run_closed_early_stops_its_worker_and_keeps_the_state():
+    model, name = load_model("free_body")
+    sim = Simulation(model, name=name, keyframe="spin_intermediate", chunk_size=100)
+    before = threading.active_count()
+    run = sim.run(100_000)
+    first = [copy_chunk(next(run)) for _ in range(2)]
+    run.close()
+    assert threading.active_count() == before
+    assert sim.step == 200
+    assert sim.data.time == first[1].time[-1] + sim.model.opt.timestep
+    np.testing.assert_array_equal(sim.data.qpos, first[1].qpos_next[-1])
+    # a later run goes on from there: the same trajectory as one uninterrupted run
+    rest = _collect(sim, 100)
+    whole = _collect(Simulation(model, name=name, keyframe="spin_intermediate",
+                                chunk_size=100), 300)
+    np.testing.assert_array_equal(_concat(first + rest, "qpos"), _concat(whole, "qpos"))
+    np.testing.assert_array_equal(_concat(rest, "step"), np.arange(200, 300))
+
+
+def test_an_error_in_the_worker_reaches_the_caller_after_the_chunks_before_it():
+    model, name = load_model("quadrotor")
+    sim = Simulation(model, name=name, keyframe="hover", chunk_size=100)
+
+    class BreaksLater(ConstantPolicy):
+        def open_loop(self, start, n, dt):
+            if start >= 300:
+                return np.zeros((n, 1))        # wrong shape: (n, nu) expected
+            return super().open_loop(start, n, dt)
+
+    sim.set_policy(BreaksLater(sim.data.ctrl.copy()))
+    before = threading.active_count()
+    got = []
+    with pytest.raises(ValueError, match=r"policy\.open_loop returned shape"):
+        for c in sim.run(1000):
+            got.append(int(c.step[0]))
+    assert got == [0, 100, 200]
+    assert threading.active_count() == before
+    assert sim.step == 300
 
 
 def test_runs_continue_from_the_current_state():

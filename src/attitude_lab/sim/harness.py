@@ -20,8 +20,9 @@ the dynamics, and the options of the simulated model are copied onto the capture
 compiled arrays are compared).
 
 - Open-loop policies (``open_loop`` method, see :mod:`attitude_lab.sim.policies`): whole
-  chunks are simulated with :func:`mujoco.rollout.rollout` in a background thread (it
-  releases the GIL), so chunk ``k+1`` is simulated while the caller checks chunk ``k``.
+  chunks are simulated with :func:`mujoco.rollout.rollout` in one worker thread per run
+  (it releases the GIL), up to ``n_buffers - 2`` chunks ahead of the chunk the caller
+  checks, so that neither thread waits for the other when one chunk takes longer.
 - Feedback policies: a Python loop ``mj_step1`` → ``policy(...)`` → ``mj_step2`` (RK4:
   ``mj_forward`` → policy → ``mj_step``, since the split step falls back to Euler).
 
@@ -41,10 +42,12 @@ stopping the rollout before it (:meth:`Simulation._rollout`). A run whose check 
 every few steps (fewer than ``THREAD_MIN_RK4_EVERY``) simulates on the calling thread.
 
 Buffers: chunks are views into a small ring of preallocated buffers (``n_buffers``, default
-3): of MuJoCo's output rows themselves (the state and sensor rows rollout wrote; only the
+4): of MuJoCo's output rows themselves (the state and sensor rows rollout wrote; only the
 momentum/energy arrays of :class:`~attitude_lab.sim.capture.Truth` are copied), so memory is
-bounded by the chunk size, not the run length. A yielded chunk stays valid until
-``n_buffers - 1`` further chunks have been requested; :func:`copy_chunk` it to keep it.
+bounded by the chunk size, not the run length. A yielded chunk stays valid until two
+further chunks have been requested (one with ``n_buffers=2``); :func:`copy_chunk` it to
+keep it. A run closed early (a ``break``, Ctrl-C) leaves ``data`` at the end of the last
+chunk handed out, so that the next run goes on from there.
 :func:`attitude_lab.pipeline.execute` asks for a ramped run (:func:`chunk_plan`): a small
 first chunk, so that the checks start early.
 
@@ -130,39 +133,6 @@ def copy_chunk(chunk: Chunk) -> Chunk:
     return out
 
 
-class _Job:
-    """Run ``fn`` in a thread (``mujoco.rollout`` releases the GIL).
-
-    Completion is signalled with an :class:`threading.Event`, not ``Thread.join``: a join
-    interrupted by Ctrl-C can leave the thread looking finished while it is still inside
-    ``rollout``, and if the interpreter then shuts down the thread dies inside MuJoCo's C++
-    frames (a segfault). :meth:`result` can be called again after an interruption and always
-    waits for ``fn`` to return. Not a daemon, for the same reason.
-    """
-
-    def __init__(self, fn, *args) -> None:
-        self._exc: BaseException | None = None
-        self._value = None
-        self._done = threading.Event()
-
-        def target() -> None:
-            try:
-                self._value = fn(*args)
-            except BaseException as e:  # re-raised in result()
-                self._exc = e
-            finally:
-                self._done.set()
-
-        self._t = threading.Thread(target=target, daemon=False)
-        self._t.start()
-
-    def result(self):
-        self._done.wait()
-        if self._exc is not None:
-            raise self._exc
-        return self._value
-
-
 def _steps_kept(n: int) -> str:
     """``"the 18 steps before it were kept and checked"`` (one step: singular; none: said)."""
     if n == 0:
@@ -177,14 +147,97 @@ def _mujoco_text(e: BaseException) -> str:
     return " ".join(str(e).split()) or type(e).__name__
 
 
-class _Done:
-    """A finished :class:`_Job` (work done on the calling thread)."""
+class _Ahead:
+    """The chunks of one run, simulated in one worker thread up to ``depth`` chunks ahead of
+    the caller (``mujoco.rollout`` releases the GIL), or on the calling thread on request.
 
-    def __init__(self, value: Any) -> None:
-        self._value = value
+    ``work(start, n, state)`` simulates one chunk from ``state`` and returns ``(buf, start,
+    n, warnings, bad)``; the next chunk starts from ``buf.state[n]``. The worker stops after
+    a chunk that warned or went bad, and after an error, which :meth:`get` re-raises in
+    order. Chunk ``m`` is simulated only once the caller has asked for chunk ``m - depth``,
+    so a slot of the ring is never written while the caller may still read it.
 
-    def result(self) -> Any:
-        return self._value
+    Waiting uses a :class:`threading.Condition`, not ``Thread.join``: a join interrupted by
+    Ctrl-C can leave the thread looking finished while it is still inside ``rollout``, and
+    if the interpreter then shuts down the thread dies inside MuJoCo's C++ frames (a
+    segfault). :meth:`close` always waits for the worker to leave MuJoCo, also after an
+    interrupted wait. Not a daemon, for the same reason.
+    """
+
+    def __init__(self, work: Any, plan: Iterator[tuple[int, int]], state: np.ndarray,
+                 depth: int, threaded: bool = True) -> None:
+        self._work, self._plan, self._state = work, plan, state
+        self._cv = threading.Condition()
+        self._items: list[Any] = []
+        self._allowed = int(depth)   # chunks the worker may start (grows with each get)
+        self._stop = False
+        self._finished = not threaded
+        self._threaded = threaded
+        if threaded:
+            self._t = threading.Thread(target=self._main, daemon=False)
+            self._t.start()
+
+    def _produce(self, s: int, n: int) -> tuple[Any, bool]:
+        """One chunk; whether the run may go on after it."""
+        item = self._work(s, n, self._state)
+        buf, _, n, warnings, bad = item
+        if bad is not None or warnings.any():
+            return item, False
+        self._state = buf.state[n]
+        return item, True
+
+    def _main(self) -> None:
+        try:
+            for k, (s, n) in enumerate(self._plan):
+                with self._cv:
+                    while not self._stop and k >= self._allowed:
+                        self._cv.wait()
+                    if self._stop:
+                        return
+                try:
+                    item, go_on = self._produce(s, n)
+                except BaseException as e:  # re-raised in get()
+                    item, go_on = e, False
+                with self._cv:
+                    self._items.append(item)
+                    self._cv.notify_all()
+                if not go_on:
+                    return
+        finally:
+            with self._cv:
+                self._finished = True
+                self._cv.notify_all()
+
+    def get(self) -> Any:
+        """The next chunk's ``(buf, start, n, warnings, bad)``, or None after the last."""
+        if not self._threaded:
+            if self._stop:
+                return None
+            nxt = next(self._plan, None)
+            if nxt is None:
+                return None
+            item, go_on = self._produce(*nxt)
+            self._stop = not go_on
+            return item
+        with self._cv:
+            self._allowed += 1
+            self._cv.notify_all()
+            while not self._items and not self._finished:
+                self._cv.wait()
+            if not self._items:
+                return None
+            item = self._items.pop(0)
+        if isinstance(item, BaseException):
+            raise item
+        return item
+
+    def close(self) -> None:
+        """Stop the worker and wait until it has left MuJoCo (idempotent)."""
+        with self._cv:
+            self._stop = True
+            self._cv.notify_all()
+            while not self._finished:
+                self._cv.wait()
 
 
 class _Buffers:
@@ -249,8 +302,9 @@ class Simulation:
     chunk_size : int
         Steps per chunk (rows per buffer).
     n_buffers : int
-        Buffers in the ring (>= 2): a chunk stays valid while ``n_buffers - 1`` more are
-        produced.
+        Buffers in the ring (>= 2): the worker simulates up to ``max(1, n_buffers - 2)``
+        chunks ahead, and a chunk stays valid until ``n_buffers - that`` more have been
+        requested.
 
     Attributes
     ----------
@@ -271,7 +325,7 @@ class Simulation:
     def __init__(self, model: mujoco.MjModel, *, name: str, integrator: str | None = None,
                  timestep: float | None = None, keyframe: str | int | None = None,
                  random_state: bool = False, seed: int = 0, policy: Any = None,
-                 chunk_size: int = 4096, n_buffers: int = 3,
+                 chunk_size: int = 4096, n_buffers: int = 4,
                  rk4_check_every: int = DEFAULT_RK4_CHECK_EVERY) -> None:
         spec = models.spec_for(model)
         self.model = copy.copy(model)
@@ -298,6 +352,9 @@ class Simulation:
         self.seed = int(seed)
         self.chunk_size = int(chunk_size)
         self.n_buffers = int(n_buffers)
+        #: chunks simulated ahead of the one being checked; a yielded chunk stays valid
+        #: until ``n_buffers - _depth`` further chunks have been requested
+        self._depth = max(1, self.n_buffers - 2)
         self.data = mujoco.MjData(m)
         self.keyframe = self._resolve_keyframe(keyframe)
         self.random_state = bool(random_state)
@@ -635,32 +692,37 @@ class Simulation:
                           ramp and self.mode == "rollout")
         state = self.initial_state()
         self._input_vec = self._inputs()
-        pending: tuple[_Job, _Buffers, int, int] | None = None
+        ahead = None
+        if self.mode == "rollout":
+            # the rollout stops before nearly every row when the RK4 check runs every few
+            # steps: in a thread, its thousands of returns fight the checking thread's
+            # stage pass for the GIL (measured: twice the CPU of running it here)
+            threaded = self._rk4 is None or self.rk4_check_every >= self.THREAD_MIN_RK4_EVERY
+            ahead = _Ahead(self._simulate, plan, state, self._depth, threaded)
         # MuJoCo prints warnings itself; collect them into our one message instead
         messages: list[str] = []
         old_handler = mujoco.get_mju_user_warning()
         mujoco.set_mju_user_warning(messages.append)
         try:
-            nxt = next(plan, None)
-            while nxt is not None:
-                here, nxt = nxt, next(plan, None)
-                if self.mode == "rollout":
+            while True:
+                if ahead is not None:
                     try:
-                        if pending is None:
-                            pending = self._start_rollout(*here, state)
-                        job, buf, s, n = pending
-                        warnings, bad = job.result()
+                        item = ahead.get()
                     except mujoco.FatalError as e:
-                        pending = None
-                        raise self._fatal(here[0], state, e) from None
-                    pending = None
+                        raise self._fatal(self.step, state, e) from None
+                    if item is None:
+                        break
+                    buf, s, n, warnings, bad = item
                     if bad is None and warnings.any():
                         # locate the step that warned: replay the chunk step by step
-                        # (bit-identical to the rollout)
+                        # (bit-identical to the rollout), on the capture data the worker
+                        # has left
+                        ahead.close()
                         bad = min(self._loop(buf, s, n, None, ctrl_given=True), n - 1)
-                    if bad is None and nxt is not None:
-                        pending = self._start_rollout(*nxt, buf.state[n])
                 else:
+                    here = next(plan, None)
+                    if here is None:
+                        break
                     buf, s, n = self._take(*here, state)
                     try:
                         done = self._loop(buf, s, n, self.policy)
@@ -683,7 +745,8 @@ class Simulation:
                         why.append(f"MuJoCo warning {self._warning_text(warnings)}{text}")
                     err = self._diverged(buf, s, bad, " and ".join(why) or "bad state")
                     self.step = s + bad
-                    self._sync(buf.state[bad])
+                    state = buf.state[bad].copy()
+                    self._sync(state)
                     if bad > 0:
                         yield self._chunk(buf, s, bad)
                     raise err
@@ -695,9 +758,16 @@ class Simulation:
                 state = buf.state[n].copy()
                 yield chunk
             self._sync(state)
+        except (GeneratorExit, KeyboardInterrupt):
+            # closed early (a caller's break, Ctrl-C): the data stays at the last chunk
+            # handed out, so that a later run goes on from it, at the step it is counted as
+            if ahead is not None:
+                ahead.close()
+            self._sync(state)
+            raise
         finally:
-            if pending is not None:
-                pending[0].result()   # never leave a thread writing into our buffers
+            if ahead is not None:
+                ahead.close()   # never leave a thread writing into our buffers
             mujoco.set_mju_user_warning(old_handler)
 
     def _take(self, start: int, n: int, state: np.ndarray) -> tuple[_Buffers, int, int]:
@@ -709,22 +779,14 @@ class Simulation:
         buf.warmstart[:] = self._cd.qacc_warmstart
         return buf, start, n
 
-    def _start_rollout(self, start: int, n: int,
-                       state: np.ndarray) -> tuple[_Job, _Buffers, int, int]:
+    def _simulate(self, start: int, n: int, state: np.ndarray
+                  ) -> tuple[_Buffers, int, int, np.ndarray, int | None]:
+        """Simulate one chunk from ``state`` into the next slot (the worker's job, see
+        :class:`_Ahead`): its controls, the rollout, the scan for a bad state."""
         buf, s, n = self._take(start, n, state)
         self._controls(buf, s, n)
-        if self._rk4 is not None and self.rk4_check_every < self.THREAD_MIN_RK4_EVERY:
-            # the rollout stops before nearly every row: in a thread, its thousands of
-            # returns fight the checking thread's stage pass for the GIL (measured: twice
-            # the CPU of running it here, before the chunk's checks)
-            return _Done(self._rollout_and_scan(buf, s, n)), buf, s, n
-        return _Job(self._rollout_and_scan, buf, s, n), buf, s, n
-
-    def _rollout_and_scan(self, buf: _Buffers, start: int, n: int
-                          ) -> tuple[np.ndarray, int | None]:
-        """In the worker thread: simulate and scan for divergence."""
-        warnings = self._rollout(buf, start, n)
-        return warnings, self._first_bad(buf, n)
+        warnings = self._rollout(buf, s, n)
+        return buf, s, n, warnings, self._first_bad(buf, n)
 
     def _sync(self, state: np.ndarray) -> None:
         """Put ``state`` into ``self.data`` (and recompute its derived quantities)."""
