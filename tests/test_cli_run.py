@@ -210,23 +210,62 @@ def test_failing_check_exits_1(tmp_path):
 
 @pytest.mark.parametrize("delay", [2.5, 3.1])
 @pytest.mark.parametrize("sig,code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
-def test_interrupt_exit_codes(sig, code, delay):
+def test_interrupt_exit_codes(sig, code, delay, tmp_path):
     """Exit 130/143 with one line, and no crash at exit: an interrupted wait for the
-    simulation thread once let it run into interpreter shutdown (a segfault, exit -11)."""
+    simulation thread once let it run into interpreter shutdown (a segfault, exit -11).
+    What was checked before the signal is not lost: its table is printed and --json gets
+    the partial report, which is not a pass."""
+    out = tmp_path / "partial.json"
     # started with default signal dispositions: under nohup SIGINT would be inherited ignored
     proc = childproc.attitude_lab("run", "free_body",
                                   # RK4: the Euler integrator's energy growth makes the
                                   # spinning box diverge after ~1.3M steps (a fast machine)
                                   "--integrator", "rk4", "--duration", "100000", "--no-record",
+                                  "--json", str(out),
                                   cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                   text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"})
     try:
         time.sleep(delay)   # imports done, simulating
         assert proc.poll() is None, proc.communicate()
         proc.send_signal(sig)
-        _, err = proc.communicate(timeout=30)
+        stdout, err = proc.communicate(timeout=30)
     finally:
         if proc.poll() is None:
             proc.kill()
     assert proc.returncode == code, err
     assert "interrupted" in err and "Traceback" not in err
+    r = json.loads(out.read_text())
+    assert r["info"]["partial"] is True and r["passed"] is False
+    assert r["checks_passed"] is True and r["steps"] > 0
+    assert r["info"]["reason"] == f"interrupted after {r['steps']} steps"
+    assert all(c["samples"] > 0 for c in r["checks"] if c["name"] == "fk_body_rot")
+    assert f"free_body: {r['steps']} steps" in stdout
+    assert f"partial report: interrupted after {r['steps']} steps" in stdout
+
+
+def test_an_interrupted_validate_keeps_the_models_already_checked(tmp_path):
+    """validate of two models, interrupted in the second: --json holds the first model's
+    whole report (it diverges within a second of simulated time) and the second's partial
+    one, and the run is not a pass."""
+    out = tmp_path / "v.json"
+    proc = childproc.attitude_lab("validate", str(MODELS / "diverges.xml"),
+                                  str(MODELS / "grounded_contacts.xml"),
+                                  "--duration", "100000", "--no-record", "--json", str(out),
+                                  cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                  text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    try:
+        time.sleep(6.0)
+        assert proc.poll() is None, proc.communicate()
+        proc.send_signal(signal.SIGINT)
+        stdout, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, err
+    r = json.loads(out.read_text())
+    assert r["passed"] is False and r["partial"] is True and len(r["reports"]) == 2, r
+    first, second = r["reports"]
+    assert first["model"] == "diverges" and not first["info"].get("partial")
+    assert first["info"]["diverged"]["step"] > 0
+    assert second["info"]["partial"] is True and second["steps"] > 0
+    assert f"partial report: interrupted after {second['steps']} steps" in stdout

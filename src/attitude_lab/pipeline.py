@@ -222,7 +222,9 @@ def execute(sim: Any, n_steps: int, *, sinks: Iterable[Any] = (),
     ------
     KeyboardInterrupt
         After ``sink.abort(reason, partial_report)`` on every sink (data up to the last
-        completed chunk is kept by the sinks); the CLI exits 130 (SIGINT) or 143 (SIGTERM).
+        completed chunk is kept by the sinks), with that report as ``e.partial_report``
+        (``info["partial"]`` True); the CLI prints it and exits 130 (SIGINT) or 143
+        (SIGTERM).
     """
     sinks = list(sinks)
     checker = RunChecker(sim.info, tolerances=tolerances)
@@ -259,7 +261,9 @@ def execute(sim: Any, n_steps: int, *, sinks: Iterable[Any] = (),
     except KeyboardInterrupt as e:
         chunks.close()   # now, not at garbage collection: waits for the simulation thread
         reason = f"interrupted after {done} steps"
-        e.messages = _abort(sinks, reason, partial(reason))   # for the CLI
+        report = partial(reason)
+        e.messages = _abort(sinks, reason, report)   # for the CLI
+        e.partial_report = report                    # what was checked: the CLI prints it
         raise
     except Exception as e:
         # a sink or the simulation failed: let the other sinks close cleanly, then re-raise

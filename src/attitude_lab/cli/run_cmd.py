@@ -333,11 +333,33 @@ def _payload(report: Any) -> dict[str, Any]:
     payload["checks_passed"] = bool(report.passed)
     payload["objectives_passed"] = (not failed_objectives(report)
                                     if report.info.get("objectives") else None)
-    payload["passed"] = run_passed(report)
+    # a run that stopped early (interrupted) is not judged a pass, whatever it got through
+    payload["passed"] = run_passed(report) and not report.info.get("partial")
     return payload
 
 
-def _interrupted(sig: _Signals, e: KeyboardInterrupt) -> int:
+def _interrupted(sig: _Signals, e: KeyboardInterrupt, console: Any = None,
+                 json_path: str | None = None, done: list[dict[str, Any]] | None = None
+                 ) -> int:
+    """An interrupted run: the checks of the steps it got through (its partial report,
+    printed and written to ``--json`` with the ``done`` reports of earlier models), what
+    the sinks kept, one line; 143 for SIGTERM, else 130."""
+    from attitude_lab.cli.summary import print_report
+
+    report = getattr(e, "partial_report", None)
+    payloads = list(done or [])
+    if report is not None:
+        if console is not None and report.steps:
+            print_report(report, console, replay=False)
+        payloads.append(_payload(report))
+    if json_path and payloads:
+        payload = payloads[0] if len(payloads) == 1 else {
+            "passed": all(r.get("passed") for r in payloads), "partial": True,
+            "reports": payloads}
+        try:
+            write_json(json_path, payload)
+        except AttitudeLabError as err:   # the interrupt is the news; say this too
+            print(f"attitude-lab: error: {err}", file=sys.stderr)
     for m in getattr(e, "messages", []) or []:
         print(m, file=sys.stderr)
     print("attitude-lab: interrupted" + (" (SIGTERM)" if sig.terminated else ""),
@@ -361,7 +383,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         try:
             report = _simulate(settings, con)
         except KeyboardInterrupt as e:
-            return _interrupted(sig, e)
+            return _interrupted(sig, e, con, args.json)
     if args.json:
         write_json(args.json, _payload(report))
     return _finish(report, con, verbose=args.verbose)
@@ -384,7 +406,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
                     args, path, random=random, random_controls=True,
                     save=_per_model_save(args.save, path, used)), con)
             except KeyboardInterrupt as e:
-                return _interrupted(sig, e)
+                return _interrupted(sig, e, con, args.json, reports)
             except AttitudeLabError as e:
                 print(f"attitude-lab: error: {e}", file=sys.stderr)
                 status = max(status, e.exit_code)

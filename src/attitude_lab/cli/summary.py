@@ -135,6 +135,8 @@ def print_report(report: Report, console: Console | None = None, *,
         )
     console.print(t)
     facts = []
+    if info.get("partial"):
+        facts.append(f"partial report: {info.get('reason') or 'the run stopped early'}")
     if "wall_time_s" in info:
         facts.append(f"wall {info['wall_time_s']:.2f} s")
     if info.get("steps_per_s"):
@@ -194,7 +196,9 @@ def print_report(report: Report, console: Console | None = None, *,
     for m in info.get("messages", []):
         console.print(m)
     if report.passed:
-        console.print("[bold green]all checks passed[/bold green]")
+        console.print("[bold green]all checks passed[/bold green]"
+                      + (" on the steps checked before the run stopped"
+                         if info.get("partial") else ""))
     else:
         bad = [c.name for c in report.checks if not c.passed]
         console.print(f"[bold red]FAILED[/bold red]: {', '.join(bad)}")
