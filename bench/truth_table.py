@@ -1,6 +1,7 @@
 """The worst error of the issue-17 checks on every bundled model and every model under
-tests/models/, for each integrator (Euler, implicit, implicitfast, RK4), from random states
-with random controls (what ``attitude-lab validate`` runs), RK4 step check on every step.
+tests/models/, for each integrator (Euler, implicit, implicitfast, MuJoCo 4's discrete, RK4),
+from random states with random controls (what ``attitude-lab validate`` runs), RK4 step check
+on every step; with the orientation propagation check (informational under RK4: "info").
 
 Run: ``python bench/truth_table.py [--steps 1500] [--seed 11]``; prints a Markdown table.
 """
@@ -16,9 +17,9 @@ from attitude_lab.sim.harness import Simulation
 from attitude_lab.sim.models import list_models, load_model
 from attitude_lab.sim.policies import RandomPolicy
 
-CHECKS = ("rk4_quat_step", "rk4_qvel_step", "subtree_angmom", "kinetic_energy",
-          "potential_energy")
-INTEGRATORS = ("euler", "implicit", "implicitfast", "rk4")
+CHECKS = ("quat_propagation", "rk4_quat_step", "rk4_qvel_step", "subtree_angmom",
+          "kinetic_energy", "potential_energy")
+INTEGRATORS = ("euler", "implicit", "implicitfast", "discrete", "rk4")
 SKIP = ("malformed", "static_only")
 
 
@@ -45,6 +46,9 @@ def main() -> int:
                 row = r.check(c)
                 if row.samples == 0 or math.isnan(row.max_error):
                     cells.append("n/a")
+                    continue
+                if row.informational:
+                    cells.append(f"{row.max_error:.1e} (info)")
                     continue
                 worst[c] = max(worst[c], row.max_error)
                 cells.append(f"{row.max_error:.1e}" + ("" if row.passed else " FAIL"))

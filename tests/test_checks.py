@@ -64,7 +64,7 @@ def test_every_model_passes_every_check_from_random_states(model):
 
 @pytest.mark.parametrize("model,key", [("free_body", "spin_intermediate"),
                                        ("quadrotor", "hover"), ("gimbal", "tilted")])
-@pytest.mark.parametrize("integrator", ["euler", "implicit", "implicitfast", "rk4"])
+@pytest.mark.parametrize("integrator", ["euler", "implicit", "implicitfast", "discrete", "rk4"])
 def test_bundled_keyframes_pass_with_every_integrator(model, key, integrator):
     report, _, _ = _checked(model, 1000, keyframe=key, integrator=integrator)
     assert report.passed, [(c.name, c.max_error) for c in report.checks if not c.passed]
@@ -73,6 +73,45 @@ def test_bundled_keyframes_pass_with_every_integrator(model, key, integrator):
         assert prop.informational == (integrator == "rk4")
         if integrator != "rk4":
             assert prop.max_error < 1e-13
+
+
+@pytest.mark.parametrize("model", BUNDLED + TEST_MODELS, ids=lambda p: Path(p).stem)
+def test_mujocos_discrete_integrator_moves_positions_with_the_new_velocity(model):
+    """The premise of a PASS/FAIL quat_propagation under MuJoCo 4's ``discrete`` integrator
+    (its source is not public here): on MuJoCo's own steps, from random states with random
+    controls, contacts included, ``qpos_{k+1} == mj_integratePos(qpos_k, qvel_{k+1}, h)``
+    bit for bit, as for Euler and implicit. Should MuJoCo change that, this fails first."""
+    m, _ = load_model(model)
+    m.opt.integrator = mujoco.mjtIntegrator.mjINT_DISCRETE
+    d = mujoco.MjData(m)
+    rng = np.random.default_rng(5)
+    d.qvel[:] = rng.normal(scale=2.0, size=m.nv)
+    lo, hi = m.actuator_ctrlrange.T if m.nu else (np.zeros(0), np.zeros(0))
+    for _ in range(300):
+        if m.nu:
+            d.ctrl[:] = rng.uniform(np.where(m.actuator_ctrllimited, lo, -1),
+                                    np.where(m.actuator_ctrllimited, hi, 1))
+        q = d.qpos.copy()
+        mujoco.mj_step(m, d)
+        if not np.isfinite(d.qvel).all():
+            break
+        mujoco.mj_integratePos(m, q, d.qvel, m.opt.timestep)
+        assert q.tobytes() == d.qpos.tobytes()
+
+
+def test_discrete_integrator_propagation_is_checked_and_catches_a_missing_half(monkeypatch):
+    report, _, _ = _checked("free_body", 1000, keyframe="spin_intermediate",
+                            integrator="discrete")
+    prop = report.check("quat_propagation")
+    assert not prop.informational and prop.passed and prop.samples == 1000
+    assert prop.max_error < 1e-13
+    orig = al.quat_integrate
+    monkeypatch.setattr(al, "quat_integrate",
+                        lambda q, w, dt, *, frame="body": orig(q, 2.0 * np.asarray(w), dt,
+                                                               frame=frame))
+    report, _, _ = _checked("free_body", 1000, keyframe="spin_intermediate",
+                            integrator="discrete")
+    _failing(report, "quat_propagation")
 
 
 def test_torque_free_body_conserves_momentum_with_rk4():

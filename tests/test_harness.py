@@ -110,7 +110,7 @@ def test_matches_plain_mj_step_loop(path):
     np.testing.assert_array_equal(chunks[-1].qpos_next[-1], d.qpos)
 
 
-@pytest.mark.parametrize("integrator", ["implicitfast", "euler", "rk4"])
+@pytest.mark.parametrize("integrator", ["implicitfast", "euler", "discrete", "rk4"])
 def test_rollout_and_loop_are_bit_identical(integrator):
     model, name = load_model("quadrotor")
     a = _collect(Simulation(model, name=name, keyframe="hover", policy=RandomPolicy(1),
@@ -181,7 +181,7 @@ CONSTRAINED_XML = """
 """
 
 
-@pytest.mark.parametrize("integrator", ["euler", "implicitfast", "rk4"])
+@pytest.mark.parametrize("integrator", ["euler", "implicitfast", "discrete", "rk4"])
 def test_the_solver_warm_start_carries_across_chunks(integrator):
     """With contacts, joint limits and an equality, the chunked run is MuJoCo's own mj_step
     loop, bit for bit: every chunk starts from the constraint solver's warm start where the

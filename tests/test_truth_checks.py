@@ -30,7 +30,7 @@ MODELS = Path(__file__).parent / "models"
 TEST_MODELS = sorted(str(p) for p in MODELS.glob("*.xml")
                      if p.stem not in ("malformed", "static_only"))
 BUNDLED = ["free_body", "quadrotor", "gimbal"]
-INTEGRATORS = ("euler", "implicit", "implicitfast", "rk4")
+INTEGRATORS = ("euler", "implicit", "implicitfast", "discrete", "rk4")
 TRUTH = ("subtree_angmom", "kinetic_energy", "potential_energy")
 
 # A tumbling 3-link ball chain under gravity with offset, rotated inertias, plus a free box

@@ -208,8 +208,8 @@ class RunSettings:
     timestep : float, optional
         Integration step, seconds, > 0 (default: the model's).
     integrator : str, optional
-        ``euler``, ``implicit``, ``implicitfast`` or ``rk4`` (default: the model's; checked
-        by the simulation).
+        ``euler``, ``implicit``, ``implicitfast``, ``discrete`` or ``rk4`` (default: the
+        model's; checked by the simulation).
     keyframe : str, optional
         Initial state keyframe. Default: the scenario's, else the model's first keyframe
         (none with ``random_state``).

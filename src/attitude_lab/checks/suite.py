@@ -55,8 +55,11 @@ from attitude_lab.checks.tolerances import (
 )
 from attitude_lab.sim.capture import JOINT_BALL, JOINT_FREE, Chunk, ModelInfo
 
-#: Integrators whose orientation update is a single exponential with the new velocity.
-EXPONENTIAL_INTEGRATORS = ("euler", "implicit", "implicitfast")
+#: Integrators whose orientation update is a single exponential with the new velocity:
+#: ``qpos_{k+1} = mj_integratePos(qpos_k, qvel_{k+1}, h)``. MuJoCo 4's ``discrete`` (its
+#: constraint solve and implicit velocity update merged into one) keeps that position rule:
+#: tests/test_checks.py shows it on MuJoCo's own steps, so a change there fails loudly.
+EXPONENTIAL_INTEGRATORS = ("euler", "implicit", "implicitfast", "discrete")
 
 
 # ------------------------------------------------------------------------- error measures
@@ -176,8 +179,8 @@ def check_propagation(info: ModelInfo, chunk: Chunk, tol: dict | None = None,
                       context: dict | None = None) -> list[ChunkCheck]:
     """(c) ``quat_integrate(q_k, ω_body_{k+1}, dt)`` vs MuJoCo's ``q_{k+1}``, free/ball joints.
 
-    MuJoCo's Euler, implicit and implicitfast integrators update positions with the NEW
-    velocity: ``q_{k+1} = q_k ⊗ exp(ω_{k+1} dt / 2)`` (body-frame ω). RK4 (RKMK4 in MuJoCo 4)
+    MuJoCo's Euler, implicit, implicitfast and discrete integrators update positions with the
+    NEW velocity: ``q_{k+1} = q_k ⊗ exp(ω_{k+1} dt / 2)`` (body-frame ω). RK4 (RKMK4 in MuJoCo 4)
     uses stage velocities the chunk does not hold: it is compared with the exponential of the
     mean of ω_k and ω_{k+1} and reported as informational (see ``PROPAGATION_RK4_TOL``).
     """

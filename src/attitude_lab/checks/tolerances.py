@@ -34,7 +34,8 @@ FK_POS_TOL = 1e-9
 FK_ROT_TOL = 1e-10
 
 #: (c) Orientation propagation, ``quat_integrate(q_k, ω_{k+1}, dt)`` vs MuJoCo's ``q_{k+1}``
-#: for the Euler, implicit and implicitfast integrators: the same exponential map, measured
+#: for the Euler, implicit, implicitfast and discrete integrators: the same exponential map,
+#: measured
 #: ~1e-15 per step. A missing ½ or a world-frame ω is wrong by ~|ω|·dt (≥ 1e-5 typically).
 PROPAGATION_TOL = 1e-12
 
@@ -64,7 +65,8 @@ GIMBAL_NEAR_RAD = 0.017453292519943295   # 1 degree
 MOMENTUM_DRIFT_TOL = 1e-6
 ENERGY_DRIFT_TOL = 1e-6
 
-#: (e) The Euler, implicit and implicitfast integrators treat the gyroscopic term explicitly:
+#: (e) The Euler, implicit, implicitfast (and discrete) integrators treat the gyroscopic term
+#: explicitly:
 #: their drift is first order in dt and grows with the run (measured 0.6 % of |L| and 1.2 % of
 #: E over 10 s at dt = 1 ms, ten times less at dt = 0.1 ms). That is the integrator, not the
 #: math: for them the drift is reported (informational) against this reference value, never

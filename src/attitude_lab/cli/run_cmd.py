@@ -59,7 +59,8 @@ def _common(p: argparse.ArgumentParser, duration: float) -> None:
     p.add_argument("--timestep", default=None, metavar="DT",
                    help="integration step in seconds (default: the model's)")
     p.add_argument("--integrator", default=None, metavar="NAME",
-                   help="euler, implicit, implicitfast or rk4 (default: the model's)")
+                   help="euler, implicit, implicitfast, discrete (MuJoCo 4) or rk4 "
+                   "(default: the model's)")
     p.add_argument("--keyframe", default=None, metavar="NAME",
                    help="initial state keyframe (run: default the model's first keyframe, "
                    "if it has any; validate: a random state)")

@@ -46,7 +46,7 @@ class ModelInfo:
     timestep : float
         Integration step ``opt.timestep``, seconds.
     integrator : str
-        ``"euler"``, ``"rk4"``, ``"implicit"`` or ``"implicitfast"``.
+        ``"euler"``, ``"rk4"``, ``"implicit"``, ``"implicitfast"`` or ``"discrete"``.
     gravity : (3,) array
         World-frame gravity, m/s².
     body_names : list[str]

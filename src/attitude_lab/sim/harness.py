@@ -284,7 +284,7 @@ class Simulation:
         Model name for reports.
     integrator : str, optional
         One of :data:`INTEGRATORS` (``"euler"``, ``"rk4"``, ``"implicit"``,
-        ``"implicitfast"``); default: the model's.
+        ``"implicitfast"``, ``"discrete"``); default: the model's.
     timestep : float, optional
         Seconds, > 0; default: the model's.
     keyframe : str or int, optional
