@@ -13,7 +13,13 @@ import pytest
 
 from attitude_lab.errors import ModelError, SimulationDiverged, UsageError
 from attitude_lab.sim.capture import as_frame_sensor_rows
-from attitude_lab.sim.harness import Simulation, chunk_plan, copy_chunk
+from attitude_lab.sim.harness import (
+    BUFFER_BYTES,
+    MIN_CHUNK_ROWS,
+    Simulation,
+    chunk_plan,
+    copy_chunk,
+)
 from attitude_lab.sim.model_info import INTEGRATORS, extract_model_info
 from attitude_lab.sim.models import list_models, load_model, load_model_string
 from attitude_lab.sim.policies import ConstantPolicy, KeyframePolicy, RandomPolicy
@@ -227,6 +233,36 @@ def test_a_sleeping_model_is_chunked_like_one_mj_step_loop(integrator):
         slept |= bool(np.any(d.tree_asleep >= 0))
         np.testing.assert_array_equal(qpos[k], d.qpos, err_msg=f"step {k}")
     assert slept
+
+
+def test_a_model_with_large_rows_gets_chunks_that_fit_the_buffer_budget():
+    """A buffer of the ring holds at most BUFFER_BYTES: MuJoCo's 100_humanoids under RK4
+    took 0.9 MB a row, 3.6 GB a 4096-row buffer, 4.4 GB of memory for a 3 s run."""
+    bodies = "".join(
+        f'<body pos="{i % 20} {i // 20} 1"><freejoint/><geom size="0.1" contype="0" '
+        f'conaffinity="0"/><site name="s{i}a"/><site name="s{i}b" pos="0.1 0 0"/>'
+        f'<site name="s{i}c" pos="0 0.1 0" euler="0 0 30"/></body>' for i in range(200))
+    model, name = load_model_string(f'<mujoco model="crowd"><option gravity="0 0 0"/>'
+                                    f'<worldbody>{bodies}</worldbody></mujoco>', "crowd")
+    sim = Simulation(model, name=name, integrator="rk4", random_state=True)
+    assert MIN_CHUNK_ROWS <= sim.chunk_size < 4096
+    per_row = Simulation(model, name=name, integrator="rk4", chunk_size=1).buffer_bytes
+    assert sim.chunk_size == BUFFER_BYTES // per_row
+    assert sim.buffer_bytes <= BUFFER_BYTES
+    # the smaller chunks are the same run: a plain mj_step loop, bit for bit
+    n = 2 * sim.chunk_size + 5
+    chunks = [copy_chunk(c) for c in sim.run(n)]
+    assert max(len(c) for c in chunks) <= sim.chunk_size
+    m, d = sim.model, mujoco.MjData(sim.model)
+    mujoco.mj_setState(m, d, np.concatenate([[chunks[0].time[0]], chunks[0].qpos[0],
+                                             chunks[0].qvel[0]]),
+                       mujoco.mjtState.mjSTATE_TIME | mujoco.mjtState.mjSTATE_QPOS
+                       | mujoco.mjtState.mjSTATE_QVEL)
+    for _ in range(n):
+        mujoco.mj_step(m, d)
+    np.testing.assert_array_equal(chunks[-1].qpos_next[-1], d.qpos)
+    free_body, fb = load_model("free_body")
+    assert Simulation(free_body, name=fb, integrator="rk4").chunk_size == 4096
 
 
 def test_buffers_are_reused_and_memory_bounded():

@@ -44,10 +44,13 @@ every few steps (fewer than ``THREAD_MIN_RK4_EVERY``) simulates on the calling t
 Buffers: chunks are views into a small ring of preallocated buffers (``n_buffers``, default
 4): of MuJoCo's output rows themselves (the state and sensor rows rollout wrote; only the
 momentum/energy arrays of :class:`~attitude_lab.sim.capture.Truth` are copied), so memory is
-bounded by the chunk size, not the run length. A yielded chunk stays valid until two
-further chunks have been requested (one with ``n_buffers=2``); :func:`copy_chunk` it to
-keep it. A run closed early (a ``break``, Ctrl-C) leaves ``data`` at the end of the last
-chunk handed out, so that the next run goes on from there.
+bounded by the chunk size, not the run length; and a chunk of a model with large rows is
+cut so that one buffer holds at most :data:`BUFFER_BYTES` (64 MiB: 4096 steps of the
+bundled models take 5-14 MB, MuJoCo's 100_humanoids gets 72 rows under RK4). A yielded
+chunk stays valid until two further chunks have been requested (one with
+``n_buffers=2``); :func:`copy_chunk` it to keep it. A run closed early (a ``break``,
+Ctrl-C) leaves ``data`` at the end of the last chunk handed out, so that the next run goes
+on from there.
 :func:`attitude_lab.pipeline.execute` asks for a ramped run (:func:`chunk_plan`): a small
 first chunk, so that the checks start early.
 
@@ -92,6 +95,12 @@ RANDOM_ANGULAR_VELOCITY = 2.0   # rad/s, standard deviation per angular dof
 RANDOM_LINEAR_VELOCITY = 0.5    # m/s, standard deviation per linear dof
 RANDOM_SLIDE_RANGE = 0.1        # m, half-range of random slide positions when unlimited
 
+
+#: Most bytes one buffer of the ring may hold (its chunk size is cut to fit; the ring holds
+#: ``n_buffers`` of them). 4096 steps of the bundled models take 5-14 MB.
+BUFFER_BYTES = 64 << 20
+#: ... but a chunk keeps at least this many rows.
+MIN_CHUNK_ROWS = 16
 
 #: A ramped run (:meth:`Simulation.run` with ``ramp=True``) starts with a chunk of this
 #: fraction of the chunk size and doubles it up to the chunk size.
@@ -272,6 +281,9 @@ class _Buffers:
         self.rk4_qvel_nudged = np.full((c, ns4, nv), np.nan)
         self.rk4_qacc_nudged = np.full((c, ns4, nv), np.nan)
 
+    def nbytes(self) -> int:
+        """Bytes of all its arrays."""
+        return sum(v.nbytes for v in vars(self).values() if isinstance(v, np.ndarray))
 
 class Simulation:
     """A model, its initial state and its policy, stepped and captured in chunks.
@@ -300,7 +312,9 @@ class Simulation:
         See :mod:`attitude_lab.sim.policies`. Default: hold the initial controls (the
         keyframe's ``ctrl``, else zeros).
     chunk_size : int
-        Steps per chunk (rows per buffer).
+        Steps per chunk (rows per buffer), at most: a model whose rows are large gets fewer,
+        so that each buffer holds at most :data:`BUFFER_BYTES` (but never fewer than
+        :data:`MIN_CHUNK_ROWS` rows); the attribute holds the size used.
     n_buffers : int
         Buffers in the ring (>= 2): the worker simulates up to ``max(1, n_buffers - 2)``
         chunks ahead, and a chunk stays valid until ``n_buffers - that`` more have been
@@ -381,6 +395,11 @@ class Simulation:
         #: RK4 runs: the stage pass runs on steps ``step % rk4_check_every == 0`` (0: off).
         self.rk4_check_every = int(rk4_check_every) if rk4 else 0
         self._rk4 = RK4Stages(m) if rk4 else None
+        # a buffer holds at most BUFFER_BYTES: a model with thousands of bodies (MuJoCo's
+        # 100_humanoids: 0.9 MB a row under RK4) gets fewer rows per chunk, not a ring of
+        # gigabytes (14.5 GB at 4096 rows)
+        row = _Buffers(1, self._nstate, int(self._cm.nsensordata), m, rk4).nbytes()
+        self.chunk_size = min(self.chunk_size, max(MIN_CHUNK_ROWS, BUFFER_BYTES // row))
         self._ring = [_Buffers(self.chunk_size, self._nstate, int(self._cm.nsensordata),
                                m, rk4) for _ in range(self.n_buffers)]
         # rollout runs without its shape checks (_rollout): the buffers must be its shapes
@@ -389,6 +408,12 @@ class Simulation:
                 mujoco.mj_stateSize(self._cm, _STATE_SPEC):
             raise RuntimeError("capture buffers do not match the capture model")
         self._slot = 0
+
+    @property
+    def buffer_bytes(self) -> int:
+        """Bytes of one buffer of the ring (:data:`BUFFER_BYTES` at most, unless
+        :data:`MIN_CHUNK_ROWS` rows take more); the ring holds ``n_buffers`` of them."""
+        return self._ring[0].nbytes()
 
     def set_policy(self, policy: Any) -> None:
         """Replace the policy before :meth:`run` (calls its ``reset(info)``, re-picks
