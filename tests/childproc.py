@@ -12,6 +12,7 @@ from __future__ import annotations
 import signal
 import subprocess
 import sys
+import time
 from typing import Any
 
 
@@ -26,3 +27,17 @@ def attitude_lab(*args: str, **kw: Any) -> subprocess.Popen:
     (``kw`` go to :class:`subprocess.Popen`)."""
     return subprocess.Popen([sys.executable, "-m", "attitude_lab", *args],
                             preexec_fn=default_signals, **kw)
+
+
+def signal_after(proc: subprocess.Popen, sig: int, delay: float,
+                 timeout: float = 30) -> tuple[Any, Any]:
+    """Send ``sig`` to ``proc`` after ``delay`` seconds (it must still be running then) and
+    wait for it to exit; return ``(stdout, stderr)``. Killed if it is still alive after."""
+    try:
+        time.sleep(delay)
+        assert proc.poll() is None, proc.communicate()
+        proc.send_signal(sig)
+        return proc.communicate(timeout=timeout)
+    finally:
+        if proc.poll() is None:
+            proc.kill()

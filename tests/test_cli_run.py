@@ -7,7 +7,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import childproc
@@ -224,14 +223,7 @@ def test_interrupt_exit_codes(sig, code, delay, tmp_path):
                                   "--json", str(out),
                                   cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                   text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"})
-    try:
-        time.sleep(delay)   # imports done, simulating
-        assert proc.poll() is None, proc.communicate()
-        proc.send_signal(sig)
-        stdout, err = proc.communicate(timeout=30)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
+    stdout, err = childproc.signal_after(proc, sig, delay)   # imports done, simulating
     assert proc.returncode == code, err
     assert "interrupted" in err and "Traceback" not in err
     r = json.loads(out.read_text())
@@ -253,14 +245,7 @@ def test_an_interrupted_validate_keeps_the_models_already_checked(tmp_path):
                                   "--duration", "100000", "--no-record", "--json", str(out),
                                   cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                   text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"})
-    try:
-        time.sleep(6.0)
-        assert proc.poll() is None, proc.communicate()
-        proc.send_signal(signal.SIGINT)
-        stdout, err = proc.communicate(timeout=30)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
+    stdout, err = childproc.signal_after(proc, signal.SIGINT, 6.0)
     assert proc.returncode == 130, err
     r = json.loads(out.read_text())
     assert r["passed"] is False and r["partial"] is True and len(r["reports"]) == 2, r
