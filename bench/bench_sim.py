@@ -182,7 +182,7 @@ def main() -> int:
     print(f"bench_sim: {n} steps, best of {args.repeat}; load average {load[0]:.2f} "
           f"{load[1]:.2f} {load[2]:.2f} on {os.cpu_count()} cores")
     print(f"{'model':<10} {'bare':>8} {'checked':>8} {'ratio':>6} {'cpu ratio':>9} "
-          f"{'bare/s':>10} {'checked/s':>10} {'feedback/s':>10}  checks")
+          f"{'bare/s':>10} {'checked/s':>10} {'feedback/s':>10}  checks  paired ratios")
     ok = True
     for name, key in CASES:
         model, _ = load_model(name)
@@ -199,9 +199,11 @@ def main() -> int:
         tf = min(checked(model, name, key, n, feedback=True)[0] for _ in range(args.repeat))
         ratio = tc / tb
         ok = ok and ratio <= TARGET_RATIO
+        pairs = sorted(r[0] / b[0] for r, b in zip(runs, bares, strict=True))
         print(f"{name:<10} {tb:>7.3f}s {tc:>7.3f}s {ratio:>6.2f} {cc / cb:>9.2f} "
               f"{n / tb:>10,.0f} {n / tc:>10,.0f} {n / tf:>10,.0f}  "
-              f"{'passed' if passed else 'FAILED'}")
+              f"{'passed' if passed else 'FAILED'}  median {pairs[len(pairs) // 2]:.2f} "
+              f"({pairs[0]:.2f}-{pairs[-1]:.2f})")
     for name, key in CASES:
         model, _ = load_model(name)
         sim_model = Simulation(model, name=name, keyframe=key, integrator="rk4").model
@@ -225,9 +227,10 @@ def main() -> int:
     mc, mb = cli_marginal(max(2, args.repeat - 2))
     print(f"attitude-lab run free_body --no-record: marginal {mc:.2f} us/step, bare mj_step "
           f"{mb:.2f} us/step, ratio {mc / mb:.2f}")
-    print("ratio: wall time checked / bare (the goal); cpu ratio: CPU time of all threads, "
-          "i.e. the work done (the simulation thread overlaps the checks only when a second "
-          "core is free)")
+    print("ratio: wall time checked / bare, best of each (the goal); cpu ratio: CPU time of "
+          "all threads, i.e. the work done (the simulation thread overlaps the checks only "
+          "when a second core is free); paired ratios: each repeat's checked / its own bare "
+          "run, median (min-max), how much the machine's speed moved between repeats")
     print(f"target: checked free body and quadrotor <= {TARGET_RATIO}x bare -> "
           f"{'met' if ok else 'NOT met'}")
 
