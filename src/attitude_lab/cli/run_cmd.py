@@ -339,6 +339,18 @@ def _payload(report: Any) -> dict[str, Any]:
     return payload
 
 
+def _reports_payload(reports: list[dict[str, Any]], partial: bool = False) -> dict[str, Any]:
+    """``--json`` of one or more models' payloads: the one itself, or ``{"passed",
+    "reports"}`` (and ``"partial": True`` when the run was interrupted)."""
+    if len(reports) == 1:
+        return reports[0]
+    out: dict[str, Any] = {"passed": all(r.get("passed") for r in reports)}
+    if partial:
+        out["partial"] = True
+    out["reports"] = reports
+    return out
+
+
 def _interrupted(sig: _Signals, e: KeyboardInterrupt, console: Any = None,
                  json_path: str | None = None, done: list[dict[str, Any]] | None = None
                  ) -> int:
@@ -354,11 +366,8 @@ def _interrupted(sig: _Signals, e: KeyboardInterrupt, console: Any = None,
             print_report(report, console, replay=False)
         payloads.append(_payload(report))
     if json_path and payloads:
-        payload = payloads[0] if len(payloads) == 1 else {
-            "passed": all(r.get("passed") for r in payloads), "partial": True,
-            "reports": payloads}
         try:
-            write_json(json_path, payload)
+            write_json(json_path, _reports_payload(payloads, partial=True))
         except AttitudeLabError as err:   # the interrupt is the news; say this too
             print(f"attitude-lab: error: {err}", file=sys.stderr)
     for m in getattr(e, "messages", []) or []:
@@ -416,9 +425,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
             reports.append(_payload(report))
             status = max(status, _finish(report, con))
     if args.json:
-        payload = reports[0] if len(reports) == 1 else {
-            "passed": all(r.get("passed") for r in reports), "reports": reports}
-        write_json(args.json, payload)
+        write_json(args.json, _reports_payload(reports))
     return status
 
 

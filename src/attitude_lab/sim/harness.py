@@ -316,9 +316,9 @@ class Simulation:
         so that each buffer holds at most :data:`BUFFER_BYTES` (but never fewer than
         :data:`MIN_CHUNK_ROWS` rows); the attribute holds the size used.
     n_buffers : int
-        Buffers in the ring (>= 2): the worker simulates up to ``max(1, n_buffers - 2)``
-        chunks ahead, and a chunk stays valid until ``n_buffers - that`` more have been
-        requested.
+        Buffers in the ring (>= 2): the worker simulates ``d = max(1, n_buffers - 2)``
+        chunks ahead, and a yielded chunk stays valid until ``n_buffers - d`` more chunks
+        have been requested (two with the default 4).
 
     Attributes
     ----------
@@ -786,8 +786,7 @@ class Simulation:
         except (GeneratorExit, KeyboardInterrupt):
             # closed early (a caller's break, Ctrl-C): the data stays at the last chunk
             # handed out, so that a later run goes on from it, at the step it is counted as
-            if ahead is not None:
-                ahead.close()
+            # (self.data is not the worker's: the worker is stopped in `finally`)
             self._sync(state)
             raise
         finally:
