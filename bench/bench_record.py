@@ -23,7 +23,9 @@ added their error plots). The goal is NOT met at 100,000 steps.
 from __future__ import annotations
 
 import argparse
+import math
 import os
+import statistics
 import tempfile
 import time
 from pathlib import Path
@@ -118,16 +120,58 @@ def _run_floor(name: str, keyframe: str, steps: int, path: Path) -> float:
     return time.perf_counter() - t0
 
 
+def cpu_split(name: str, keyframe: str, steps: int = 65536, repeat: int = 3
+              ) -> dict[str, tuple[float, float]]:
+    """CPU µs per step that writing costs, on chunks captured and checked beforehand (so
+    that nothing else runs): ``(calling thread, rerun's threads)`` for :class:`RerunSink`
+    and :class:`FloorSink`, best of ``repeat``, the first chunk and the closing flush
+    excluded. The checked run keeps both cores busy, so this CPU shows in the wall time of
+    a recorded run nearly in full."""
+    from attitude_lab.checks.checker import RunChecker
+    from attitude_lab.checks.suite import run_all
+    from attitude_lab.pipeline import run_info
+    from attitude_lab.record.sink import RerunSink
+    from attitude_lab.sim.harness import copy_chunk
+
+    sim = _sim(name, keyframe)
+    chunks = [(c, run_all(sim.info, c, context={})) for c in map(copy_chunk, sim.run(steps))]
+    n = steps - len(chunks[0][0])
+    out = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for label in ("recorder", "floor"):
+            best = (math.inf, math.inf)
+            for _ in range(repeat):
+                path = Path(tmp) / f"{label}.rrd"
+                if label == "recorder":
+                    sink = RerunSink(sim.info, run_info(sim), save=path)
+                    flush = sink.rec.flush
+                else:
+                    sink = FloorSink(sim.info, path)
+                    flush = sink.rec.flush
+                sink.add(*chunks[0])
+                flush()
+                c0, t0 = time.process_time(), time.thread_time()
+                for chunk, checks in chunks[1:]:
+                    sink.add(chunk, checks)
+                flush()
+                c, t = time.process_time() - c0, time.thread_time() - t0
+                sink.finish(RunChecker(sim.info).report({}))
+                best = min(best, (t, c - t), key=sum)
+            out[label] = (best[0] / n * 1e6, best[1] / n * 1e6)
+    return out
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=100_000)
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
     ok = True
+    splits: dict[str, dict[str, tuple[float, float]]] = {}
     with tempfile.TemporaryDirectory() as tmp:
         print(f"{'model':<10} {'steps':>8} {'checked':>9} {'recorded':>9} {'ratio':>6} "
               f"{'file':>9} {'per 1000 steps':>15} {'floor':>7} {'rec/floor':>9} "
-              f"{'per step':>9} {'fixed':>8}")
+              f"{'per step':>9} {'fixed':>8}  paired rec/floor")
         for name, kf in CASES:
             path = Path(tmp) / f"{name}.rrd"
             _run(name, kf, 2000, path)          # warm up imports, caches, rerun threads
@@ -142,17 +186,26 @@ def main() -> int:
             r1, f1 = min(rec1), min(floor1)
             size = os.path.getsize(path)
             ok &= r / f <= TARGET_OVER_FLOOR
+            pairs = [x / y for x, y in zip(rec, floor, strict=True)]
             print(f"{name:<10} {args.steps:>8} {b:>8.3f}s {r:>8.3f}s {r / b:>6.2f} "
                   f"{size / 1e6:>7.1f}MB {size / args.steps * 1000 / 1e3:>11.1f} kB "
                   f"{f / b:>7.2f} {r / f:>9.2f} {(r - r1) / (f - f1):>9.2f} "
-                  f"{(r1 - f1) * 1e3:>6.0f}ms")
+                  f"{(r1 - f1) * 1e3:>6.0f}ms  median {statistics.median(pairs):.2f} "
+                  f"({min(pairs):.2f}-{max(pairs):.2f})")
+            splits[name] = cpu_split(name, kf)
     print(f"target: recorded / floor <= {TARGET_OVER_FLOOR} -> {'met' if ok else 'NOT met'} "
           f"(floor: the same run writing only the body transforms and the float64 state, "
           f"see FloorSink)")
     print(f"per step: the same ratio for the steps after the first {ONE_CHUNK} (runs of "
           f"{args.steps} minus runs of {ONE_CHUNK} steps); fixed: what a recording costs "
           f"once more than the floor (a {ONE_CHUNK}-step run of each): mostly the stored "
-          f"layout (built, then serialised by rerun)")
+          f"layout (built, then serialised by rerun); paired rec/floor: each repeat's "
+          f"recorded run over its own floor run, median (min-max)")
+    for name, sp in splits.items():
+        (rt, rr_), (ft, fr) = sp["recorder"], sp["floor"]
+        print(f"CPU per step of writing, {name} (chunks checked beforehand): recorder "
+              f"{rt:.2f} us on the calling thread + {rr_:.2f} us in rerun's threads; floor "
+              f"{ft:.2f} + {fr:.2f} us")
     return 0
 
 
