@@ -23,7 +23,7 @@ from rerun.chunk import RrdReader
 
 import attitude_lab as al
 from attitude_lab.checks.report import ChunkCheck, Report, ReportBuilder, compare_reports
-from attitude_lab.checks.suite import CHECKS
+from attitude_lab.checks.suite import CHECKS, LIVE_ONLY_CHECKS
 from attitude_lab.cli import main
 from attitude_lab.cli.record_cmd import recheck
 from attitude_lab.errors import RecordingError
@@ -280,6 +280,51 @@ def test_inspect_recomputes_with_the_current_math(tmp_path, capsys, monkeypatch)
     assert main(["inspect", str(path)]) == 1
     out = capsys.readouterr().out
     assert "FAIL" in out and "DISAGREES" in out
+
+
+@pytest.mark.parametrize("how", ["sigint", "sigterm"])
+def test_interrupted_inspect_prints_what_it_rechecked(tmp_path, capsys, monkeypatch, how):
+    """Ctrl-C (or SIGTERM) during the re-check: the checks of the steps re-checked so far,
+    the same as a live run of those steps; a partial --json that does not pass; 130/143."""
+    import attitude_lab.checks.checker as checker_module
+
+    path, _, keep, _ = _record(tmp_path, "free_body", "spin_intermediate", steps=3000,
+                               chunk_size=512)
+    first = sum(len(c) for c in keep.chunks[:2])           # rows of the chunks re-checked
+    real, calls = checker_module.run_all, []
+
+    def stopping(*a, **kw):
+        calls.append(1)
+        if len(calls) == 3:                                # during the third chunk
+            if how == "sigterm":
+                os.kill(os.getpid(), signal.SIGTERM)
+                time.sleep(1.0)                            # the handler raises in here
+            raise KeyboardInterrupt
+        return real(*a, **kw)
+
+    monkeypatch.setattr(checker_module, "run_all", stopping)
+    out = tmp_path / "partial.json"
+    code = main(["inspect", str(path), "--json", str(out)])
+    assert code == (143 if how == "sigterm" else 130)
+    cap = capsys.readouterr()
+    assert f"partial re-check: interrupted after {first:,} of 3,000 recorded steps" in cap.out
+    assert "quat_propagation" in cap.out                   # the table of those steps
+    assert cap.err.strip().endswith("interrupted" + (" (SIGTERM)" if how == "sigterm"
+                                                     else ""))
+    payload = json.loads(out.read_text())
+    assert payload["passed"] is False and payload["info"]["partial"] is True
+    assert payload["steps"] == first and payload["agrees_with_stored_report"] is None
+    # what it printed is what a live run of those steps reports, check for check (but for
+    # the checks against MuJoCo data that only a live run captures: n/a in a recording)
+    monkeypatch.undo()
+    live = execute(_sim("free_body", "spin_intermediate", chunk_size=512), first)
+    rechecked = Report.from_dict(payload)
+    assert rechecked.steps == live.steps == first
+    keep_rows = [c.name for c in live.checks if c.name not in LIVE_ONLY_CHECKS]
+    assert len(keep_rows) >= 9
+    for r in (live, rechecked):
+        r.checks = [c for c in r.checks if c.name in keep_rows]
+    assert compare_reports(live, rechecked) == []
 
 
 def test_diverged_run_is_recorded_and_inspected(tmp_path, capsys):

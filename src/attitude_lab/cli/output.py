@@ -1,16 +1,43 @@
-"""What every command writes: the console for tables, and ``--json`` files."""
+"""What every command writes: the console for tables, and ``--json`` files; and SIGTERM
+turned into the interrupt that a long command answers with what it got through."""
 
 from __future__ import annotations
 
 import errno
 import json
 import os
+import signal
 import sys
 import tempfile
 from pathlib import Path
 from typing import Any
 
 from attitude_lab.errors import UsageError
+
+
+class SigtermAsInterrupt:
+    """Turn SIGTERM into KeyboardInterrupt inside the ``with`` block (``run``, ``validate``,
+    ``inspect``): the command reports what it got through and exits 143, not 130
+    (``terminated``)."""
+
+    def __init__(self) -> None:
+        self.terminated = False
+        self._old: Any = None
+
+    def __enter__(self) -> SigtermAsInterrupt:
+        def handler(signum, frame):
+            self.terminated = True
+            raise KeyboardInterrupt
+
+        try:
+            self._old = signal.signal(signal.SIGTERM, handler)
+        except ValueError:  # not the main thread
+            self._old = None
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        if self._old is not None:
+            signal.signal(signal.SIGTERM, self._old)
 
 
 def console() -> Any:

@@ -5,7 +5,9 @@
   it, and say whether it agrees with the report stored in the file. Exit status as for
   ``run``: 0 every check passed (and the re-check agrees), 1 a check failed or the re-check
   disagrees with the stored report, 2 bad input (not a recording, corrupt, truncated, other
-  rerun version).
+  rerun version), 130/143 interrupted (SIGINT/SIGTERM): the checks of the steps re-checked so
+  far are printed and written to ``--json`` (``partial``, not a pass), not compared with the
+  stored report.
   A ghost recording (``grade --record``) has no MuJoCo run to re-check: ``inspect`` prints
   what was graded and recomputes the angle between the student's orientation and MuJoCo's
   from its float64 data (exit 0: the graded check passed and the recomputation agrees).
@@ -27,8 +29,13 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from attitude_lab.cli.output import check_json_target, console, write_json
-from attitude_lab.errors import UsageError
+from attitude_lab.cli.output import (
+    SigtermAsInterrupt,
+    check_json_target,
+    console,
+    write_json,
+)
+from attitude_lab.errors import AttitudeLabError, UsageError
 
 
 def register(subparsers: Any) -> None:
@@ -84,6 +91,15 @@ def recheck(path: str | Path) -> tuple[Any, Any, dict[str, Any], list[str]]:
         ``report`` is the re-check (its ``info`` is the stored one, plus ``recheck``
         fields); ``stored_report`` may be None; ``differences`` lists every check field on
         which they disagree (empty: bit-identical).
+
+    Raises
+    ------
+    KeyboardInterrupt
+        Interrupted while re-checking: ``e.partial_recheck`` is ``(report, stored_report,
+        properties)`` of the steps re-checked so far (``report.info["partial"]`` True,
+        ``info["recheck"]["steps"]`` of ``info["recheck"]["steps_recorded"]``, None when no
+        report is stored); it is not compared with the stored report, which covers the
+        whole run.
     """
     from attitude_lab.checks.checker import RunChecker
     from attitude_lab.checks.report import compare_reports
@@ -97,11 +113,25 @@ def recheck(path: str | Path) -> tuple[Any, Any, dict[str, Any], list[str]]:
     # an interrupted run: chunks sent while it was being stopped, after its report was made
     limit = stored.steps if (stored is not None and props.get("status") != "complete") else None
     steps = 0
-    for chunk, _checks in checker.check_chunks(rec.chunks, limit=limit):
-        steps += len(chunk)
     # the run's settings as recorded (the "meta" property), under what the stored report says:
     # a run killed before its report keeps its model, integrator, timestep, seed ...
-    report = checker.report({**_meta(props), **(stored.info if stored is not None else {})})
+    info = {**_meta(props), **(stored.info if stored is not None else {})}
+    try:
+        for chunk, _checks in checker.check_chunks(rec.chunks, limit=limit):
+            steps += len(chunk)
+    except KeyboardInterrupt as e:
+        # the run's settings, not its results: those describe the whole run
+        kept = {k: v for k, v in info.items() if k not in _RUN_RESULTS}
+        partial = checker.report({**kept, "partial": True,
+                                  "reason": f"re-check interrupted after {steps} steps"})
+        # the run's own count where it finished (a killed writer's file does not say)
+        total = stored.steps if stored is not None else None
+        partial.info["recheck"] = {"file": str(path), "steps": steps,
+                                   "steps_recorded": total,
+                                   "status": props.get("status", "")}
+        e.partial_recheck = (partial, stored, props)
+        raise
+    report = checker.report(info)
     if stored is not None:
         for c in stored.checks:
             if c.name == "divergence":   # the diverged step itself is not recorded
@@ -120,6 +150,15 @@ def recheck(path: str | Path) -> tuple[Any, Any, dict[str, Any], list[str]]:
             "rows_left_out": rec.chunks.dropped_rows, **(props.get("truncated") or {})}
     diffs = compare_reports(stored, report) if stored is not None else []
     return report, stored, props, diffs
+
+
+#: ``report.info`` entries that describe a whole run (left out of a partial re-check).
+_RUN_RESULTS = frozenset({"wall_time_s", "steps", "steps_per_s", "sim_time_s", "messages",
+                          "metrics", "objectives", "objectives_not_judged", "diverged",
+                          "gimbal_lock_steps", "angular_momentum_drift",
+                          "kinetic_energy_drift", "rk4_steps_checked",
+                          "rk4_steps_constrained", "rk4_steps_asleep",
+                          "rk4_steps_sensitive", "partial", "reason"})
 
 
 def _meta(props: dict[str, Any]) -> dict[str, Any]:
@@ -160,13 +199,12 @@ def _inspect(args: argparse.Namespace) -> int:
     if kind == sc.KIND_GRADE_GHOST:
         return _inspect_ghost(args)
     con = console()
-    report, stored, props, diffs = recheck(args.file)
-    status = props.get("status", "")
-    con.print(f"{args.file}: recorded with attitude-lab {props.get('project_version', '?')}"
-                  f", MuJoCo {props.get('mujoco_version', '?')}, rerun "
-                  f"{props.get('rerun_version', '?')}; status {status or '?'}"
-                  + (f" ({props['reason']})" if props.get("reason") else ""),
-                  highlight=False)
+    with SigtermAsInterrupt() as sig:
+        try:
+            report, stored, props, diffs = recheck(args.file)
+        except KeyboardInterrupt as e:
+            return _inspect_interrupted(args, con, sig, e)
+    _print_header(con, args.file, props)
     print_report(report, con)
     regen = report.info["recheck"]["rows_regenerated_by_mujoco"]
     con.print(f"float64 MuJoCo data of {report.info['recheck']['steps']} steps verified "
@@ -178,7 +216,7 @@ def _inspect(args: argparse.Namespace) -> int:
         con.print("[yellow]no report stored in the recording (the run did not finish); "
                       "nothing to compare with[/yellow]")
     elif agrees:
-        what = "partial report" if status == "interrupted" else "report"
+        what = "partial report" if props.get("status") == "interrupted" else "report"
         con.print(f"re-check agrees with the {what} stored in the recording "
                       f"({len(report.checks)} checks, {report.steps} steps, bit-identical)",
                       highlight=False)
@@ -206,6 +244,50 @@ def _inspect(args: argparse.Namespace) -> int:
     if incomplete is not None:
         return 1          # incomplete: what was read is checked, but the run is not all there
     return 0 if (report.passed and (agrees or stored is None)) else 1
+
+
+def _print_header(con: Any, path: str, props: dict[str, Any]) -> None:
+    """The first line of ``inspect``: who recorded the file, and how the run ended."""
+    status = props.get("status", "")
+    con.print(f"{path}: recorded with attitude-lab {props.get('project_version', '?')}"
+              f", MuJoCo {props.get('mujoco_version', '?')}, rerun "
+              f"{props.get('rerun_version', '?')}; status {status or '?'}"
+              + (f" ({props['reason']})" if props.get("reason") else ""),
+              highlight=False)
+
+
+def _inspect_interrupted(args: argparse.Namespace, con: Any, sig: SigtermAsInterrupt,
+                         e: KeyboardInterrupt) -> int:
+    """``inspect`` stopped by Ctrl-C or SIGTERM: the checks of the steps re-checked so far
+    (printed, and to ``--json`` with ``partial``), not compared with the stored report;
+    130, or 143 for SIGTERM. The recording is only read: nothing to save."""
+    from attitude_lab.cli.summary import print_report
+
+    got = getattr(e, "partial_recheck", None)
+    if got is not None:
+        report, _stored, props = got
+        done = report.info["recheck"]["steps"]
+        total = report.info["recheck"].get("steps_recorded")
+        _print_header(con, args.file, props)
+        if report.steps:
+            print_report(report, con, replay=False)
+        con.print(f"partial re-check: interrupted after {done:,} of "
+                  + (f"{int(total):,}" if isinstance(total, int) else "?")
+                  + " recorded steps; not compared with the report stored in the "
+                  "recording (it covers the whole run)", highlight=False)
+        if args.json:
+            payload = report.to_dict()
+            payload["passed"] = False        # a re-check that did not finish is no pass
+            payload["agrees_with_stored_report"] = None
+            payload["differences"] = []
+            payload["incomplete"] = False
+            try:
+                write_json(args.json, payload)
+            except AttitudeLabError as err:   # the interrupt is the news; say this too
+                print(f"attitude-lab: error: {err}", file=sys.stderr)
+    print("attitude-lab: interrupted" + (" (SIGTERM)" if sig.terminated else ""),
+          file=sys.stderr)
+    return 143 if sig.terminated else 130
 
 
 def _inspect_ghost(args: argparse.Namespace) -> int:

@@ -17,13 +17,17 @@ from __future__ import annotations
 import argparse
 import math
 import re
-import signal
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
-from attitude_lab.cli.output import check_json_target, console, write_json
+from attitude_lab.cli.output import (
+    SigtermAsInterrupt,
+    check_json_target,
+    console,
+    write_json,
+)
 from attitude_lab.errors import AttitudeLabError, UsageError
 from attitude_lab.settings import (
     DEFAULT_CONNECT_URL,
@@ -224,29 +228,6 @@ def prepare(args: argparse.Namespace) -> None:
         importlib.import_module("attitude_lab.record.sink")
 
 
-class _Signals:
-    """Turn SIGTERM into KeyboardInterrupt while a run is going (exit 143, not 130)."""
-
-    def __init__(self) -> None:
-        self.terminated = False
-        self._old: Any = None
-
-    def __enter__(self) -> _Signals:
-        def handler(signum, frame):
-            self.terminated = True
-            raise KeyboardInterrupt
-
-        try:
-            self._old = signal.signal(signal.SIGTERM, handler)
-        except ValueError:  # not the main thread
-            self._old = None
-        return self
-
-    def __exit__(self, *exc: Any) -> None:
-        if self._old is not None:
-            signal.signal(signal.SIGTERM, self._old)
-
-
 class _Progress:
     """A rich progress bar that appears only once the run has taken PROGRESS_AFTER_S."""
 
@@ -351,7 +332,7 @@ def _reports_payload(reports: list[dict[str, Any]], partial: bool = False) -> di
     return out
 
 
-def _interrupted(sig: _Signals, e: KeyboardInterrupt, console: Any = None,
+def _interrupted(sig: SigtermAsInterrupt, e: KeyboardInterrupt, console: Any = None,
                  json_path: str | None = None, done: list[dict[str, Any]] | None = None
                  ) -> int:
     """An interrupted run: the checks of the steps it got through (its partial report,
@@ -389,7 +370,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         args.scenario = DEFAULT_SCENARIO   # the default demo: the quadrotor flip
     settings = _run_settings(args, args.model, random=False, flight=flight_settings(args))
     check_json_target(args.json)
-    with _Signals() as sig:
+    with SigtermAsInterrupt() as sig:
         try:
             report = _simulate(settings, con)
         except KeyboardInterrupt as e:
@@ -406,7 +387,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
     status = 0
     reports = []
     used: set[str] = set()
-    with _Signals() as sig:
+    with SigtermAsInterrupt() as sig:
         for path in args.paths:
             try:
                 # --keyframe K starts exactly from K (random controls still); --randomize
