@@ -6,6 +6,7 @@ No viewer and no display: recordings are saved to files and read with rerun's ch
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import json
 import os
 import signal
@@ -30,6 +31,7 @@ from attitude_lab.errors import RecordingError
 from attitude_lab.pipeline import execute, run_info
 from attitude_lab.record import hashing, rebuild
 from attitude_lab.record import schema as sc
+from attitude_lab.record.blueprint import CHECKS_ROW_SHARE
 from attitude_lab.record.layout import Layout, body_entity_paths
 from attitude_lab.record.reader import read_recording
 from attitude_lab.record.sink import RerunSink
@@ -502,13 +504,20 @@ def test_stored_blueprint_tells_the_story(tmp_path, capsys, model, keyframe, sce
     (log,) = [v for v in views.values() if v["class"] == "TextLog"]
     cols = log["props"]["TextLogColumns"]["TextLogColumns:text_log_columns"]
     assert {c["kind"]: c["visible"] for c in cols}[1] is False      # 1: EntityPath
-    labels = {}
+    labels, at = {}, {}
     for c in RrdReader(str(path)).stream().filter(is_static=True).to_chunks():
         rb = c.to_record_batch()
         for n in rb.schema.names:
             if n.endswith(":labels"):
                 labels[c.entity_path] = rb.column(n).to_pylist()[0]
+            if n == "Points3D:positions":
+                at[c.entity_path] = rb.column(n).to_pylist()[0][0]
     assert "EyeControls3D:position" in eye and "EyeControls3D:look_target" in eye
+    # a body's name sits below it (clear of its axes' labels), a ghost's above
+    for k, p in at.items():
+        if k.endswith("/label"):
+            above = k == f"{sc.ESTIMATE_GHOST}/label"
+            assert p[:2] == [0.0, 0.0] and (p[2] > 0 if above else p[2] < 0), (k, p)
     bodies = {"free_body": {"box"}, "": {"quadrotor"}, "quadrotor": {"quadrotor"}}.get(
         model, {"free", "base"})                 # the chain: a free and a ball body
     assert {v[0].removesuffix(" (MuJoCo)") for k, v in labels.items()
@@ -977,18 +986,21 @@ def test_snapshot_without_vulkan_names_the_packages(tmp_path, monkeypatch, capsy
     assert "outside the recording" in capsys.readouterr().err
 
 
-def _plot_coverage(png: Path) -> tuple[float, list[list[float]]]:
-    """The image's pixel standard deviation, and for each of three horizontal bands of the
-    plot column (the right half), the fraction of pixel columns holding a coloured (plotted)
-    pixel in its left, middle and right third."""
+def _plot_coverage(png: Path, shares: tuple[float, ...] = (1.0, 1.0, CHECKS_ROW_SHARE)
+                   ) -> tuple[float, list[list[float]]]:
+    """The image's pixel standard deviation, and for each plot row of the plot column (the
+    right half; rows as tall as the layout's ``shares``: a flight's tabs, attitude, checks),
+    the fraction of pixel columns holding a coloured (plotted) pixel in its left, middle and
+    right third."""
     from PIL import Image
 
     a = np.asarray(Image.open(png).convert("RGB")).astype(np.int16)
     h, w, _ = a.shape
     right = a[int(0.08 * h):int(0.93 * h), int(0.52 * w):int(0.99 * w)]
     coloured = (right.max(axis=2) - right.min(axis=2)) > 60     # lines; grid and text are grey
+    edges = np.round(np.cumsum((0.0, *shares)) / sum(shares) * coloured.shape[0]).astype(int)
     out = []
-    for band in np.array_split(coloured, 3, axis=0):
+    for band in (coloured[a0:b0] for a0, b0 in itertools.pairwise(edges)):
         cols = band.any(axis=0)
         out.append([float(t.mean()) for t in np.array_split(cols, 3)])
     return float(a.std()), out
@@ -1000,6 +1012,44 @@ def demo(tmp_path_factory):
     path = tmp_path_factory.mktemp("demo") / "demo.rrd"
     assert main(["run", "--save", str(path)]) == 0
     return path
+
+
+def _right_column_shares(path: Path) -> list[float]:
+    """Row shares of the stored layout's right column (the Vertical holding the "checks"
+    tabs), top to bottom."""
+    reader = RrdReader(str(path))
+
+    def latest_row(store) -> bytes:
+        return max(bytes(r) for c in reader.stream(store=store).to_chunks()
+                   for r in c.to_record_batch().column(0).to_pylist())
+
+    bp = max(reader.blueprints(), key=latest_row)
+    props: dict[str, dict] = {}
+    for c in reader.stream(store=bp).to_chunks():
+        rb = c.to_record_batch()
+        for n in rb.schema.names:
+            if not n.startswith("ContainerBlueprint:"):
+                continue
+            v = next((v for v in rb.column(n).to_pylist() if v is not None), None)
+            if v is not None:
+                props.setdefault(c.entity_path.strip("/"), {})[n.split(":")[1]] = v
+    checks = [k for k, v in props.items() if v.get("display_name") in ("checks", ["checks"])]
+    (column,) = [v for v in props.values() if any(f"{k}" in v.get("contents", [])
+                                                  for k in checks)]
+    return [float(x) for x in column.get("row_shares") or [1.0] * len(column["contents"])]
+
+
+def test_the_check_errors_get_the_most_height_under_a_flight(demo, tmp_path):
+    """Three plot rows (a flight's tabs, attitude, checks): the check-error row is the
+    tallest, so that its dozen-entry legend sits above a passing run's errors; two rows
+    share the height equally."""
+    shares = _right_column_shares(demo)
+    assert len(shares) == 3 and shares[0] == shares[1]                  # float32 in rerun
+    assert shares[2] == pytest.approx(CHECKS_ROW_SHARE * shares[0], rel=1e-6)
+    assert shares[2] > shares[1]
+    path, _, _, _ = _record(tmp_path, "free_body", "spin_intermediate", steps=300)
+    two = _right_column_shares(path)
+    assert len(two) == 2 and two[0] == two[1]
 
 
 def test_snapshot_shows_the_whole_run(demo, tmp_path, capsys):

@@ -54,6 +54,9 @@ FAILED_SUFFIX = " FAILED"
 #: Where the legends go: top right, over the end of the run (the check errors' legend is
 #: top left, above the tolerances, in a fixed log10 range).
 LEGEND = rrb.PlotLegend(corner=rrb.Corner2D.RightTop)
+#: Height of the check-error row against the other rows of the right column when there
+#: are three (a flight's tabs, attitude, checks); 1 with two.
+CHECKS_ROW_SHARE = 1.6
 ERROR_PLOT_RANGE = (-20.0, 2.0)
 #: Time series views show the whole run on the step timeline.
 WHOLE_RUN = rrb.VisibleTimeRange(sc.TIMELINE_STEP, start=rrb.TimeRangeBoundary.infinite(),
@@ -249,7 +252,10 @@ def default_blueprint(layout: Layout, checks: list[str] | None = None, *,
                 if v is not None:
                     lower.append(v)
     rows.append(rrb.Tabs(*lower, active_tab=0, name="checks"))
-    right = rrb.Vertical(*rows)
+    # under a flight's tabs the check errors get the most height: their legend (a dozen
+    # checks) then sits above the errors of a passing run instead of over them
+    right = rrb.Vertical(*rows, row_shares=[1.0] * (len(rows) - 1) + [
+        CHECKS_ROW_SHARE if len(rows) >= 3 else 1.0])
     return rrb.Blueprint(
         rrb.Horizontal(left, right, column_shares=[1, 1]),
         rrb.TimePanel(state="collapsed"),

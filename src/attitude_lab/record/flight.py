@@ -35,6 +35,7 @@ from attitude_lab.record.columns import component_column, pose_columns, row_list
 from attitude_lab.record.geometry import geom_archetypes, geom_body
 from attitude_lab.record.layout import Layout
 from attitude_lab.record.paths import PathWriter
+from attitude_lab.record.scene import LABEL_OFFSET
 
 #: The ghost sits this many axis lengths of the vehicle to the side (+y world).
 GHOST_OFFSET = 1.5
@@ -77,7 +78,8 @@ class FlightRecorder:
         if ESTIMATE_KEY in self.widths:
             rec.log(sc.ESTIMATE_GHOST, rr.TransformAxes3D(self.axis_length), static=True)
             rec.log(f"{sc.ESTIMATE_GHOST}/label", rr.Points3D(
-                [[0.0, 0.0, 0.0]], labels=["estimate (ghost)"], colors=[GHOST_COLOR],
+                [[0.0, 0.0, LABEL_OFFSET * self.axis_length]], labels=["estimate (ghost)"],
+                colors=[GHOST_COLOR],
                 radii=rr.Radius.ui_points(3.0), show_labels=True), static=True)
             for i, g in enumerate(info.geoms):
                 if geom_body(g, info) != self.root:
