@@ -445,6 +445,28 @@ def test_divergence_keeps_rows_and_names_step():
     assert all(np.isfinite(c.qpos_next).all() for c in kept)
 
 
+@pytest.mark.parametrize("text,says", [
+    ('<mujoco><worldbody><body><geom size="1"/></body></worldbody>',
+     r"unclosed\.xml:1: malformed XML: not well-formed .*must end with </mujoco>"),
+    ("<mujoco>\n<worldbody>\n</body>\n</mujoco>",
+     r"unclosed\.xml:\d: malformed XML: a closing tag does not match the open element "
+     r"<worldbody>"),
+    ("<mujoco><worldbody><geom size=1/></worldbody></mujoco>",
+     r"malformed attribute in <geom> \(values need quotes"),
+    ("<mujoco><!-- left open </mujoco>", r"comment that is never closed"),
+    ("hello", r"text outside any element"),
+    ("", r"unclosed\.xml: the file is empty; expected an MJCF model"),
+])
+def test_malformed_xml_is_said_in_words(tmp_path, text, says):
+    """tinyxml2's error codes (XML_ERROR_PARSING ...) become what is wrong and the usual
+    cause, with the file and line."""
+    bad = tmp_path / "unclosed.xml"
+    bad.write_text(text)
+    with pytest.raises(ModelError, match=says) as e:
+        load_model(bad)
+    assert "XML_ERROR" not in str(e.value) and "\n" not in str(e.value)
+
+
 def test_load_errors_are_model_errors(tmp_path):
     with pytest.raises(ModelError, match="not found"):
         load_model(tmp_path / "missing.xml")

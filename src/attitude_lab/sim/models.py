@@ -110,15 +110,40 @@ def model_path(name_or_path: str | os.PathLike) -> Path:
                      f"and no such file")
 
 
+#: tinyxml2's parse errors (``XML_ERROR_<name>``) in words, with what usually causes them.
+_XML_HINTS = {
+    "PARSING": "not well-formed (an element opened but never closed? the file must end "
+               "with </mujoco>)",
+    "MISMATCHED_ELEMENT": "a closing tag does not match the open element {element}",
+    "PARSING_ATTRIBUTE": "a malformed attribute in {element} (values need quotes: "
+                         'size="0.1")',
+    "PARSING_ELEMENT": "a malformed tag in {element} (a stray < or a missing >?)",
+    "PARSING_COMMENT": "a comment that is never closed (<!-- needs -->)",
+    "PARSING_TEXT": "text outside any element (is this an MJCF file?)",
+    "PARSING_DECLARATION": "a malformed <?xml ...?> declaration",
+    "PARSING_CDATA": "a CDATA section that is never closed",
+    "PARSING_UNKNOWN": "a tag it cannot read (<! ... > other than a comment or CDATA)",
+    "EMPTY_DOCUMENT": "no element in the file; expected <mujoco> ... </mujoco>",
+    "ELEMENT_DEPTH_EXCEEDED": "elements nested too deeply",
+}
+
+
 def _mujoco_message(path: Path, err: Exception) -> str:
     """MuJoCo's compiler/parser message on one line, with the file name in front."""
     text = str(err).strip()
     # tinyxml2: "XML parse error 14:\nError=XML_ERROR_MISMATCHED_ELEMENT ... Line number=3: ..."
     m = re.search(r"Error=XML_ERROR_(\w+).*?Line number=(\d+)(?::\s*(.*))?", text, re.S)
     if m:
-        what = m.group(1).lower().replace("_", " ")
         rest = (m.group(3) or "").strip()
-        return f"{path}:{m.group(2)}: malformed XML: {what}" + (f" ({rest})" if rest else "")
+        element = re.search(r"XMLElement name=(\S+)", rest)
+        hint = _XML_HINTS.get(m.group(1))
+        if hint is not None:
+            what = hint.format(element=f"<{element.group(1)}>" if element else "an element")
+        else:
+            what = m.group(1).lower().replace("_", " ") + (f" ({rest})" if rest else "")
+        return f"{path}:{m.group(2)}: malformed XML: {what}"
+    if re.search(r"ParseXML: empty file", text):
+        return f"{path}: the file is empty; expected an MJCF model (<mujoco> ... </mujoco>)"
     line = re.search(r"line (\d+)", text)
     flat = "; ".join(ln.strip() for ln in text.splitlines() if ln.strip())
     if line:
