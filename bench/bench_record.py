@@ -18,6 +18,15 @@ Measured here, December 2026 (three runs): recorded / floor 1.41-1.46 (free body
 1.33-1.36 (quadrotor), per step 1.30-1.36 and 1.26-1.30, fixed 36 / 50 ms (the stored
 layout, ~30 ms of it); 284 / 537 kB per 1,000 steps (283 / 549 before issue 17's checks
 added their error plots). The goal is NOT met at 100,000 steps.
+
+The CPU split (last lines, on chunks checked beforehand) shows why, free body / quadrotor,
+five runs on 15 December 2026: writing costs the recorder 1.0-1.3 / 1.6-1.9 us per step on
+the calling thread and 1.0-1.15 / 1.9-2.2 us in rerun's threads, the floor 0.2-0.5 / 0.45-0.5
+and 0.4-0.55 / 1.1-1.15. Half of rerun's writer is LZ4 (lz4_flex) over the uncompressed
+chunks: 534 bytes per free-body step (the floor: ~270), of which the float64 row of 36
+numbers is 292 with its offsets, the row ids and timelines 32 per entity, the plots ~90. The
+same day the best-of-each ratio ranged 1.22-1.49 (free body) and 1.13-1.40 (quadrotor),
+mostly with the floor's own speed (floor / checked 1.16-1.53).
 """
 
 from __future__ import annotations
