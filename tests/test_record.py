@@ -1052,6 +1052,26 @@ def test_the_check_errors_get_the_most_height_under_a_flight(demo, tmp_path):
     assert len(two) == 2 and two[0] == two[1]
 
 
+def test_the_flips_gimbal_lock_is_told_once_per_pass(demo):
+    """The flip wobbles about pitch ±90° (the near-lock flag goes on and off every few
+    steps): the events table gets one entered/left pair per pass, alternating, never two
+    entries less than MERGE_STEPS apart."""
+    from attitude_lab.record.spells import MERGE_STEPS
+
+    ev = []
+    for r in _temporal(demo)["/events"]:
+        ev += [(s, t[0]) for s, t in zip(r.column("step").to_pylist(),
+                                          r.column("TextLog:text").to_pylist(), strict=True)
+               if "gimbal lock" in t[0]]
+    ev.sort()
+    kinds = ["entered" if "entered" in t else "left" for _, t in ev]
+    assert kinds and kinds == ["entered", "left"] * (len(kinds) // 2), ev
+    enters = [s for (s, _), k in zip(ev, kinds, strict=True) if k == "entered"]
+    leaves = [s for (s, _), k in zip(ev, kinds, strict=True) if k == "left"]
+    assert all(b - a >= MERGE_STEPS for a, b in zip(leaves, enters[1:], strict=False)), ev
+    assert any("spells from step" in t for _, t in ev)     # the wobble was merged
+
+
 def test_snapshot_shows_the_whole_run(demo, tmp_path, capsys):
     """Rendered headless (software Vulkan, as in CI) at the start, the middle and the end:
     the image is not blank and every plot band has lines across its full width — a plot of

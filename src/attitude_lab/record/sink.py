@@ -71,6 +71,7 @@ from attitude_lab.record.packing import Packed, pack
 from attitude_lab.record.paths import PathWriter
 from attitude_lab.record.properties import run_properties
 from attitude_lab.record.scene import log_labels
+from attitude_lab.record.spells import FlagSpells
 from attitude_lab.record.target import RecordingTarget, bytes_per_step, flush_or_fail
 from attitude_lab.record.verdict import failed_objectives, verdict_text
 from attitude_lab.sim.versions import versions
@@ -143,7 +144,7 @@ class RerunSink:
         self._last_step = -1
         self._last_time = math.nan
         self._time0 = 0.0
-        self._flag_state: dict[tuple[str, str], bool] = {}
+        self._flag_spells: dict[tuple[str, str], FlagSpells] = {}
         self._fail_state: dict[str, bool] = {}
         self._fail_events: dict[str, int] = {}
         self._paths = PathWriter()
@@ -440,22 +441,15 @@ class RerunSink:
     def _send_events(self, checks: list[ChunkCheck], errors: np.ndarray | None,
                      step: np.ndarray, time: np.ndarray) -> None:
         events: list[tuple[int, str, str]] = []      # (row, level, text)
+        timed: list[tuple[int, float, str, str]] = []   # (step, time, level, text)
         for c in checks:
             for flag, mask in c.step_flags.items():
-                m = np.asarray(mask, dtype=bool)
-                if m.size == 0:
-                    continue
                 key = (c.name, flag)
-                prev = self._flag_state.get(key, False)
-                self._flag_state[key] = bool(m[-1])
-                if not m.any() and not prev:
-                    continue                         # the usual case: nothing happened
-                d = np.diff(np.concatenate([[prev], m]).astype(np.int8))
-                label = flag.replace("_", " ")
-                events += [(int(r), "WARN", f"{label} entered ({c.name})")
-                           for r in np.flatnonzero(d > 0)]
-                events += [(int(r), "INFO", f"{label} left ({c.name})")
-                           for r in np.flatnonzero(d < 0)]
+                spells = self._flag_spells.get(key)
+                if spells is None:
+                    spells = self._flag_spells[key] = FlagSpells(flag.replace("_", " "),
+                                                                 c.name)
+                timed += spells.feed(mask, step, time)
         fail = None
         if errors is not None and errors.size:
             info = self._informational
@@ -500,8 +494,9 @@ class RerunSink:
             for i, c in enumerate(checks):
                 self._fail_state[c.name] = bool(fail[-1, i])
             self._send_failures(fail[:, self._logged], errors[:, self._logged], step, time)
-        if events:
-            self._send_text(events, step, time)
+        timed += [(int(step[r]), float(time[r]), level, text) for r, level, text in events]
+        if timed:
+            self._send_text(timed)
 
     def _send_failures(self, fail: np.ndarray, errors: np.ndarray, step: np.ndarray,
                        time: np.ndarray) -> None:
@@ -517,17 +512,16 @@ class RerunSink:
         self.rec.send_columns(sc.FAILURES, indexes=time_columns(step[rows], time[rows]),
                               columns=scalars(vals), strict=True)
 
-    def _send_text(self, events: list[tuple[int, str, str]], step: np.ndarray,
-                   time: np.ndarray) -> None:
+    def _send_text(self, events: list[tuple[int, float, str, str]]) -> None:
+        """Events ``(step, time, level, text)``, sent in step order."""
         events.sort(key=lambda ev: ev[0])
-        rows = np.asarray([ev[0] for ev in events])
         # the step leads the text: the viewer's step column is too narrow to read
         self.rec.send_columns(
             sc.EVENTS,
-            indexes=time_columns(step[rows], time[rows]),
-            columns=text_log_columns([f"step {int(step[r])}: {ev[2]}"
-                                      for r, ev in zip(rows, events, strict=True)],
-                                     [ev[1] for ev in events]),
+            indexes=time_columns(np.asarray([ev[0] for ev in events], dtype=np.int64),
+                                 np.asarray([ev[1] for ev in events], dtype=np.float64)),
+            columns=text_log_columns([f"step {ev[0]}: {ev[3]}" for ev in events],
+                                     [ev[2] for ev in events]),
             strict=True)
 
     # --- the end --------------------------------------------------------------------------------
@@ -558,21 +552,26 @@ class RerunSink:
     def _event_at_end(self, level: str, text: str) -> None:
         if self._last_step < 0:
             return
-        self._send_text([(0, level, text)], np.asarray([self._last_step]),
-                        np.asarray([self._last_time]))
+        self._send_text([(self._last_step, self._last_time, level, text)])
 
     def _event_at(self, step: int | None, level: str, text: str) -> None:
         """An event at a recorded step (its sim_time from the timestep), else at the end."""
         if step is None or not 0 <= step <= self._last_step:
             self._event_at_end(level, text)
             return
-        self._send_text([(0, level, text)], np.asarray([step]),
-                        np.asarray([self._time0 + step * float(self.info.timestep)]))
+        self._send_text([(step, self._time0 + step * float(self.info.timestep), level, text)])
+
+    def _flush_spells(self) -> None:
+        """The "left" events still held back (see :mod:`attitude_lab.record.spells`)."""
+        timed = [ev for sp in self._flag_spells.values() for ev in sp.flush()]
+        if timed:
+            self._send_text(timed)
 
     def finish(self, report: Report) -> str | None:
         """Store the final report, close the stream; returns what was written where."""
         if self._closed:
             return None
+        self._flush_spells()
         diverged = report.info.get("diverged")
         if diverged:
             self._event_at_end("CRITICAL", f"simulation diverged: {diverged.get('message', '')}")
@@ -605,6 +604,7 @@ class RerunSink:
         """
         if self._closed:
             return None
+        self._flush_spells()
         self._event_at_end("CRITICAL", f"run stopped: {reason}")
         self._tolerances_to_end()
         if self._blueprint_sent is None:
