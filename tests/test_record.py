@@ -358,17 +358,22 @@ def test_properties_are_in_the_file(quad):
     assert json.loads(p["report"])["checks"] == json.loads(json.dumps(report.to_dict()))["checks"]
 
 
-def _blueprint(path: Path) -> dict[str, dict]:
-    """The file's default blueprint (the last one stored): per view title, its class, its
-    properties (``{archetype: {component: value}}``) and every line-plot visualizer as
-    (names, selector, component, visible, colors)."""
+def _default_blueprint_store(path: Path) -> tuple[RrdReader, object]:
+    """A reader of the file and its default blueprint store: the last one stored."""
     reader = RrdReader(str(path))
 
     def latest_row(store) -> bytes:      # rerun row ids grow with time
         return max(bytes(r) for c in reader.stream(store=store).to_chunks()
                    for r in c.to_record_batch().column(0).to_pylist())
 
-    bp = max(reader.blueprints(), key=latest_row)
+    return reader, max(reader.blueprints(), key=latest_row)
+
+
+def _blueprint(path: Path) -> dict[str, dict]:
+    """The file's default blueprint (the last one stored): per view title, its class, its
+    properties (``{archetype: {component: value}}``) and every line-plot visualizer as
+    (names, selector, component, visible, colors)."""
+    reader, bp = _default_blueprint_store(path)
     per_entity: dict[str, dict] = {}
     for c in reader.stream(store=bp).to_chunks():
         rb = c.to_record_batch()
@@ -1017,13 +1022,7 @@ def demo(tmp_path_factory):
 def _right_column_shares(path: Path) -> list[float]:
     """Row shares of the stored layout's right column (the Vertical holding the "checks"
     tabs), top to bottom."""
-    reader = RrdReader(str(path))
-
-    def latest_row(store) -> bytes:
-        return max(bytes(r) for c in reader.stream(store=store).to_chunks()
-                   for r in c.to_record_batch().column(0).to_pylist())
-
-    bp = max(reader.blueprints(), key=latest_row)
+    reader, bp = _default_blueprint_store(path)
     props: dict[str, dict] = {}
     for c in reader.stream(store=bp).to_chunks():
         rb = c.to_record_batch()
