@@ -467,6 +467,22 @@ def test_a_shortened_scenario_is_not_judged(capsys):
     assert "flight objectives not judged" in capsys.readouterr().out
 
 
+def test_a_missed_objective_reads_the_same_in_the_recording_as_in_the_terminal():
+    """The judge's own words (4 significant digits, the unit, how far outside) go into the
+    recording's event, not the raw float (43.97021000485233)."""
+    from attitude_lab.flight.metrics import judge_objectives
+    from attitude_lab.record.verdict import failed_objectives as events
+
+    judged = judge_objectives((Objective("recovery_deg", high=5.0, unit="deg"),
+                               Objective("done", required=True)),
+                              {"recovery_deg": 43.97021000485233, "done": False})
+    texts = [t for t, _ in events({"objectives": judged})]
+    assert texts == ["flight objective failed: recovery_deg = 43.97 deg, bound <= 5 deg "
+                     "(39 deg outside)",
+                     "flight objective failed: done = False (required True)"]
+    assert texts == ["flight objective failed: " + objective_failure_text(r) for r in judged]
+
+
 def test_objective_judgement():
     o = Objective("e", high=5.0, unit="deg")
     r = o.judge({"e": 44.0})

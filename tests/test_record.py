@@ -706,7 +706,7 @@ def test_time_series_and_events(tmp_path):
     # error event each, at its step when it has one; the final event has both verdicts
     assert levels["step 600: flight objective failed: hover_position_error_max_m = 0.03 "
                   "(bound <= 0.01 m)"] == (600, "ERROR")
-    assert levels["step 999: flight objective failed: landing_speed_m_s = 2.0 "
+    assert levels["step 999: flight objective failed: landing_speed_m_s = 2 "
                   "(bound <= 0.5 m/s)"] == (999, "ERROR")
     assert not any("flips_completed" in t for t in levels)          # met: no event
     assert levels["step 999: run finished after 1000 steps: checks passed, flight "

@@ -332,8 +332,14 @@ class Objective:
 
 def judge_objectives(objectives: tuple[Objective, ...], metrics: dict[str, Any]
                      ) -> list[dict[str, Any]]:
-    """Every objective of a scenario judged on its metrics (:meth:`Objective.judge`)."""
-    return [o.judge(metrics) for o in objectives]
+    """Every objective of a scenario judged on its metrics (:meth:`Objective.judge`); a
+    missed one also carries ``text``, its :func:`objective_failure_text` (what the CLI
+    prints and the recording's event says)."""
+    out = [o.judge(metrics) for o in objectives]
+    for r in out:
+        if not r["passed"]:
+            r["text"] = objective_failure_text(r)
+    return out
 
 
 def objective_failure_text(result: dict[str, Any]) -> str:

@@ -21,12 +21,19 @@ def failed_objectives(info: Mapping[str, Any]) -> list[tuple[str, int | None]]:
     for o in info.get("objectives") or ():
         if o.get("passed"):
             continue
-        text = (f"flight objective failed: {o.get('metric', '?')} = {o.get('value')} "
-                f"(bound {o.get('bound')})")
+        text = "flight objective failed: " + (o.get("text") or _words(o))
         s = o.get("step")
         step = int(s) if isinstance(s, int | float) and s == s and s >= 0 else None
         out.append((text, step))
     return out
+
+
+def _words(o: Mapping[str, Any]) -> str:
+    """A missed objective without the judge's own ``text`` (a report of another maker)."""
+    v = o.get("value")
+    shown = f"{v:.4g}" if isinstance(v, float) else str(v)
+    unit = f" {o['unit']}" if o.get("unit") and isinstance(v, float) else ""
+    return f"{o.get('metric', '?')} = {shown}{unit} (bound {o.get('bound')})"
 
 
 def verdict_text(report: Any, failed_checks: Sequence[str],
