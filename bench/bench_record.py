@@ -151,12 +151,9 @@ def cpu_split(name: str, keyframe: str, steps: int = 65536, repeat: int = 3
             best = (math.inf, math.inf)
             for _ in range(repeat):
                 path = Path(tmp) / f"{label}.rrd"
-                if label == "recorder":
-                    sink = RerunSink(sim.info, run_info(sim), save=path)
-                    flush = sink.rec.flush
-                else:
-                    sink = FloorSink(sim.info, path)
-                    flush = sink.rec.flush
+                sink = (RerunSink(sim.info, run_info(sim), save=path) if label == "recorder"
+                        else FloorSink(sim.info, path))
+                flush = sink.rec.flush
                 sink.add(*chunks[0])
                 flush()
                 c0, t0 = time.process_time(), time.thread_time()

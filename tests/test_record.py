@@ -28,6 +28,7 @@ from attitude_lab.checks.suite import CHECKS, LIVE_ONLY_CHECKS
 from attitude_lab.cli import main
 from attitude_lab.cli.record_cmd import recheck
 from attitude_lab.errors import RecordingError
+from attitude_lab.flight.metrics import Objective, judge_objectives
 from attitude_lab.pipeline import execute, run_info
 from attitude_lab.record import hashing, rebuild
 from attitude_lab.record import schema as sc
@@ -299,6 +300,8 @@ def test_interrupted_inspect_prints_what_it_rechecked(tmp_path, capsys, monkeypa
         calls.append(1)
         if len(calls) == 3:                                # during the third chunk
             if how == "sigterm":
+                # inspect's handler must be in place (else the signal would end pytest)
+                assert signal.getsignal(signal.SIGTERM) not in (signal.SIG_DFL, signal.SIG_IGN)
                 os.kill(os.getpid(), signal.SIGTERM)
                 time.sleep(1.0)                            # the handler raises in here
             raise KeyboardInterrupt
@@ -310,12 +313,14 @@ def test_interrupted_inspect_prints_what_it_rechecked(tmp_path, capsys, monkeypa
     assert code == (143 if how == "sigterm" else 130)
     cap = capsys.readouterr()
     assert f"partial re-check: interrupted after {first:,} of 3,000 recorded steps" in cap.out
+    assert "on the steps checked before the re-check stopped" in cap.out
     assert "quat_propagation" in cap.out                   # the table of those steps
     assert cap.err.strip().endswith("interrupted" + (" (SIGTERM)" if how == "sigterm"
                                                      else ""))
     payload = json.loads(out.read_text())
     assert payload["passed"] is False and payload["info"]["partial"] is True
     assert payload["steps"] == first and payload["agrees_with_stored_report"] is None
+    assert "wall_time_s" not in payload["info"]             # the whole run's, not this
     # what it printed is what a live run of those steps reports, check for check (but for
     # the checks against MuJoCo data that only a live run captures: n/a in a recording)
     monkeypatch.undo()
@@ -665,11 +670,14 @@ def test_time_series_and_events(tmp_path):
     finally:
         rr.RecordingStream.log = original
     assert n_log == logs_after_first   # static names on the first chunk only, never per step
-    sink.finish(Report(sim.info.name, 1000, [], info={"objectives": [
-        {"metric": "hover_position_error_max_m", "value": 0.03, "bound": "<= 0.01 m",
-         "passed": False, "step": 600},
-        {"metric": "landing_speed_m_s", "value": 2.0, "bound": "<= 0.5 m/s", "passed": False},
-        {"metric": "flips_completed", "value": True, "bound": "True", "passed": True}]}))
+    # judged as the pipeline judges them (judge_objectives: a missed one carries its text)
+    objectives = judge_objectives(
+        (Objective("hover_position_error_max_m", high=0.01, unit="m"),
+         Objective("landing_speed_m_s", high=0.5, unit="m/s"),
+         Objective("flips_completed", required=True)),
+        {"hover_position_error_max_m": 0.03, "landing_speed_m_s": 2.0, "flips_completed": True})
+    objectives[0]["step"] = 600
+    sink.finish(Report(sim.info.name, 1000, [], info={"objectives": objectives}))
     temporal = _temporal(path)
     # the failing step is marked in red on the error plot, and only that step
     (fails,) = temporal[sc.FAILURES]
@@ -704,10 +712,10 @@ def test_time_series_and_events(tmp_path):
             levels[t[0]] = (st, lv[0])
     # missed flight objectives (report.info["objectives"], judged by the pipeline): an
     # error event each, at its step when it has one; the final event has both verdicts
-    assert levels["step 600: flight objective failed: hover_position_error_max_m = 0.03 "
-                  "(bound <= 0.01 m)"] == (600, "ERROR")
-    assert levels["step 999: flight objective failed: landing_speed_m_s = 2 "
-                  "(bound <= 0.5 m/s)"] == (999, "ERROR")
+    assert levels["step 600: flight objective failed: hover_position_error_max_m = 0.03 m, "
+                  "bound <= 0.01 m (0.02 m outside)"] == (600, "ERROR")
+    assert levels["step 999: flight objective failed: landing_speed_m_s = 2 m/s, bound "
+                  "<= 0.5 m/s (1.5 m/s outside)"] == (999, "ERROR")
     assert not any("flips_completed" in t for t in levels)          # met: no event
     assert levels["step 999: run finished after 1000 steps: checks passed, flight "
                   "objectives FAILED (2 missed)"] == (999, "ERROR")
@@ -943,6 +951,7 @@ def test_interrupted_run_leaves_a_readable_recording(tmp_path, sig, code, capsys
     assert main(["inspect", str(path)]) == 0
     out = capsys.readouterr().out
     assert "status interrupted" in out and "agrees with the partial report" in out
+    assert "before the run stopped" in out and "re-check stopped" not in out
 
 
 def test_killed_run_leaves_a_file_that_names_its_model(tmp_path, capsys):

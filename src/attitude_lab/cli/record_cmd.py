@@ -98,8 +98,8 @@ def recheck(path: str | Path) -> tuple[Any, Any, dict[str, Any], list[str]]:
         Interrupted while re-checking: ``e.partial_recheck`` is ``(report, stored_report,
         properties)`` of the steps re-checked so far (``report.info["partial"]`` True,
         ``info["recheck"]["steps"]`` of ``info["recheck"]["steps_recorded"]``, None when no
-        report is stored); it is not compared with the stored report, which covers the
-        whole run.
+        report is stored; ``info["recheck"]["interrupted"]`` True); it is not compared
+        with the stored report, which covers the whole run.
     """
     from attitude_lab.checks.checker import RunChecker
     from attitude_lab.checks.report import compare_reports
@@ -120,14 +120,14 @@ def recheck(path: str | Path) -> tuple[Any, Any, dict[str, Any], list[str]]:
         for chunk, _checks in checker.check_chunks(rec.chunks, limit=limit):
             steps += len(chunk)
     except KeyboardInterrupt as e:
-        # the run's settings, not its results: those describe the whole run
-        kept = {k: v for k, v in info.items() if k not in _RUN_RESULTS}
-        partial = checker.report({**kept, "partial": True,
+        # the run's settings as recorded, not the stored report's results: those describe
+        # the whole run
+        partial = checker.report({**_meta(props), "partial": True,
                                   "reason": f"re-check interrupted after {steps} steps"})
         # the run's own count where it finished (a killed writer's file does not say)
         total = stored.steps if stored is not None else None
         partial.info["recheck"] = {"file": str(path), "steps": steps,
-                                   "steps_recorded": total,
+                                   "steps_recorded": total, "interrupted": True,
                                    "status": props.get("status", "")}
         e.partial_recheck = (partial, stored, props)
         raise
@@ -150,15 +150,6 @@ def recheck(path: str | Path) -> tuple[Any, Any, dict[str, Any], list[str]]:
             "rows_left_out": rec.chunks.dropped_rows, **(props.get("truncated") or {})}
     diffs = compare_reports(stored, report) if stored is not None else []
     return report, stored, props, diffs
-
-
-#: ``report.info`` entries that describe a whole run (left out of a partial re-check).
-_RUN_RESULTS = frozenset({"wall_time_s", "steps", "steps_per_s", "sim_time_s", "messages",
-                          "metrics", "objectives", "objectives_not_judged", "diverged",
-                          "gimbal_lock_steps", "angular_momentum_drift",
-                          "kinetic_energy_drift", "rk4_steps_checked",
-                          "rk4_steps_constrained", "rk4_steps_asleep",
-                          "rk4_steps_sensitive", "partial", "reason"})
 
 
 def _meta(props: dict[str, Any]) -> dict[str, Any]:

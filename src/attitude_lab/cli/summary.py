@@ -198,7 +198,8 @@ def print_report(report: Report, console: Console | None = None, *,
     if report.passed:
         console.print("[bold green]all checks passed[/bold green]"
                       + ((" on the steps checked before the "
-                          + ("re-check" if info.get("recheck") else "run") + " stopped")
+                          + ("re-check" if (info.get("recheck") or {}).get("interrupted")
+                             else "run") + " stopped")
                          if info.get("partial") else ""))
     else:
         bad = [c.name for c in report.checks if not c.passed]

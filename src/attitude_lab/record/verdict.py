@@ -2,10 +2,11 @@
 
 A run has two verdicts (:func:`attitude_lab.pipeline.run_passed`): its math checks
 (``report.passed``) and, flying a scenario, the objectives judged in
-``report.info["objectives"]`` (``{metric, value, bound, passed, ...}`` each, optionally the
-``step`` where it was decided). The recorder logs each missed objective as an ERROR event
-(at its step, else at the run's last step) and a final event carrying both verdicts and what
-failed, so that a failed manoeuvre is an error in the recording, not "run finished: passed".
+``report.info["objectives"]`` (``{metric, value, bound, passed, ...}`` each, a missed one
+with its ``text``, optionally the ``step`` where it was decided). The recorder logs each
+missed objective as an ERROR event (at its step, else at the run's last step) and a final
+event carrying both verdicts and what failed, so that a failed manoeuvre is an error in
+the recording, not "run finished: passed".
 """
 
 from __future__ import annotations
@@ -21,19 +22,12 @@ def failed_objectives(info: Mapping[str, Any]) -> list[tuple[str, int | None]]:
     for o in info.get("objectives") or ():
         if o.get("passed"):
             continue
-        text = "flight objective failed: " + (o.get("text") or _words(o))
+        # the judge's words (flight.metrics.objective_failure_text, via the pipeline)
+        text = "flight objective failed: " + str(o.get("text") or o.get("metric", "?"))
         s = o.get("step")
         step = int(s) if isinstance(s, int | float) and s == s and s >= 0 else None
         out.append((text, step))
     return out
-
-
-def _words(o: Mapping[str, Any]) -> str:
-    """A missed objective without the judge's own ``text`` (a report of another maker)."""
-    v = o.get("value")
-    shown = f"{v:.4g}" if isinstance(v, float) else str(v)
-    unit = f" {o['unit']}" if o.get("unit") and isinstance(v, float) else ""
-    return f"{o.get('metric', '?')} = {shown}{unit} (bound {o.get('bound')})"
 
 
 def verdict_text(report: Any, failed_checks: Sequence[str],
