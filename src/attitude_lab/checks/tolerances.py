@@ -35,8 +35,8 @@ FK_ROT_TOL = 1e-10
 
 #: (c) Orientation propagation, ``quat_integrate(q_k, ω_{k+1}, dt)`` vs MuJoCo's ``q_{k+1}``
 #: for the Euler, implicit, implicitfast and discrete integrators: the same exponential map,
-#: measured
-#: ~1e-15 per step. A missing ½ or a world-frame ω is wrong by ~|ω|·dt (≥ 1e-5 typically).
+#: measured ~1e-15 per step. A missing ½ or a world-frame ω is wrong by ~|ω|·dt (≥ 1e-5
+#: typically).
 PROPAGATION_TOL = 1e-12
 
 #: (c) For RK4 (a Lie-group Runge–Kutta, RKMK4, in MuJoCo 4) the chunk has no stage
@@ -66,11 +66,10 @@ MOMENTUM_DRIFT_TOL = 1e-6
 ENERGY_DRIFT_TOL = 1e-6
 
 #: (e) The Euler, implicit, implicitfast (and discrete) integrators treat the gyroscopic term
-#: explicitly:
-#: their drift is first order in dt and grows with the run (measured 0.6 % of |L| and 1.2 % of
-#: E over 10 s at dt = 1 ms, ten times less at dt = 0.1 ms). That is the integrator, not the
-#: math: for them the drift is reported (informational) against this reference value, never
-#: failed.
+#: explicitly: their drift is first order in dt and grows with the run (measured 0.6 % of |L|
+#: and 1.2 % of E over 10 s at dt = 1 ms, ten times less at dt = 0.1 ms). That is the
+#: integrator, not the math: for them the drift is reported (informational) against this
+#: reference value, never failed.
 DRIFT_FIRST_ORDER_TOL = 1e-2
 
 #: RK4 step check (:mod:`attitude_lab.checks.rk4`): the RKMK4 quaternion step rebuilt from
